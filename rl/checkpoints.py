@@ -10,16 +10,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import torch
-
-from optics_twin.checkpoint_io import read_checkpoint
+from optics_twin.checkpoint_io import read_checkpoint, require_keys, save_checkpoint
+from optics_twin.schema import BeamlineError
 from rl.agents import DDPG, DDPGConfig
 
-FORMAT = "optics-twin-agent/1"
+FORMAT = "optics-twin-agent/2"
 
 
 def save(path: str | Path, agent: DDPG, config: dict, beamline, extra: dict) -> None:
-    torch.save(
+    """Write an agent checkpoint atomically, with its content digest (:mod:`optics_twin.checkpoint_io`)."""
+    save_checkpoint(
+        path,
         {
             "format": FORMAT,
             "agent_kind": agent.agent,
@@ -32,20 +33,28 @@ def save(path: str | Path, agent: DDPG, config: dict, beamline, extra: dict) -> 
             "dof_names": beamline.dof_names,
             **extra,
         },
-        path,
     )
 
 
+REQUIRED_KEYS = ("agent_kind", "in_dim", "n_actions", "agent", "config", "beamline_sha256", "beamline_path")
+
+
 def load(path: str | Path) -> dict:
-    return read_checkpoint(path, FORMAT, "agent")
+    """A checked agent checkpoint (plain data, intact digest, finite weights, the keys an agent needs)."""
+    saved = read_checkpoint(path, FORMAT, "agent")
+    require_keys(path, saved, REQUIRED_KEYS, "agent")
+    return saved
 
 
 def load_agent(path: str | Path, device="cpu") -> tuple[DDPG, dict]:
     """The agent of a checkpoint (ready to ``act``) and the checkpoint dict."""
     saved = load(path)
-    ddpg = DDPGConfig(**saved["config"]["ddpg"])
-    agent = DDPG(saved["agent_kind"], saved["in_dim"], saved["n_actions"], ddpg, device=device)
-    agent.load_state_dict(saved["agent"])
+    try:
+        ddpg = DDPGConfig(**saved["config"]["ddpg"])
+        agent = DDPG(saved["agent_kind"], saved["in_dim"], saved["n_actions"], ddpg, device=device)
+        agent.load_state_dict(saved["agent"])
+    except (RuntimeError, ValueError, KeyError, TypeError) as error:
+        raise BeamlineError(f"{path}: the agent checkpoint does not fit its networks ({str(error)[:200]})") from None
     return agent, saved
 
 
@@ -58,15 +67,12 @@ def export_policy(source: str | Path, target: str | Path) -> dict:
     slim = {**saved, "agent": {k: saved["agent"][k] for k in ("actor", "normaliser")}, "policy_only": True}
     for key in ("rng", "torch_rng"):
         slim.pop(key, None)
-    torch.save(slim, target)
-    return slim
+    return save_checkpoint(target, slim)
 
 
 def main(argv=None) -> int:
     import argparse
     import sys
-
-    from optics_twin.schema import BeamlineError
 
     parser = argparse.ArgumentParser(prog="python -m rl.checkpoints", description="Export a policy-only checkpoint.")
     parser.add_argument("command", choices=["export"])

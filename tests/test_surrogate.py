@@ -3,11 +3,11 @@ beamline, handles beam-lost samples, and plugs into the same environment code as
 
 import numpy as np
 import pytest
-import torch
 
 import optics_twin
 from optics_twin import surrogate
 from optics_twin.backends import make_backend
+from optics_twin.checkpoint_io import read_checkpoint, save_checkpoint
 from optics_twin.schema import BeamlineError
 from rl.env import BeamlineAlign
 from tests.conftest import REPO
@@ -22,7 +22,7 @@ def fitted(tmp_path_factory):
     config = surrogate.FitConfig(epochs=300, batch_size=128, lr=3e-3, seed=0)
     checkpoint = surrogate.fit(dofs, states, valid, beamline, config, {"kind": "raytrace", "samples": 3000})
     path = tmp_path_factory.mktemp("surrogate") / "s1.pt"
-    torch.save(checkpoint, path)
+    save_checkpoint(path, checkpoint)
     return beamline, checkpoint, path, (dofs, states, valid)
 
 
@@ -47,7 +47,7 @@ def test_small_surrogate_beats_a_linear_fit(fitted):
 def test_checkpoint_round_trip_gives_the_same_predictions(fitted, tmp_path):
     _, checkpoint, path, _ = fitted
     model = surrogate.load(path)
-    again = surrogate.Surrogate(torch.load(path, weights_only=False))
+    again = surrogate.Surrogate(read_checkpoint(path, surrogate.FORMAT, "surrogate"))
     dofs = checkpoint["heldout"]["dofs"][:50]
     assert np.array_equal(model.predict(dofs)[0], again.predict(dofs)[0])
     assert model.dof_names == optics_twin.load(SYSTEM1).dof_names
