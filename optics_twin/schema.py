@@ -27,8 +27,17 @@ from pydantic import (
 
 DOF_NAMES = ("x", "y", "z", "tilt_x", "tilt_y", "tilt_z")
 DofName = Literal["x", "y", "z", "tilt_x", "tilt_y", "tilt_z"]
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-PositiveLength = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+MAX_LENGTH = 1e6  # mm: no beamline on this planet is longer than a kilometre
+MAX_APERTURE = 1e4  # mm
+MAX_TRANSLATION_RANGE = 1e3  # mm of motor travel
+MAX_TILT_RANGE = 90.0  # degrees of motor travel
+MAX_RAYS = 2**20
+MAX_FILE_BYTES = 1_000_000
+MAX_NESTING = 20
+# numbers must be written as numbers: strict refuses "1.0" (a quoted string) and true/false
+Finite = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-MAX_LENGTH, le=MAX_LENGTH)]
+PositiveLength = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False, le=MAX_LENGTH)]
+ApertureLength = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False, le=MAX_APERTURE)]
 Vector3 = tuple[Finite, Finite, Finite]
 Vector2 = tuple[Finite, Finite]
 
@@ -80,13 +89,13 @@ def _dof_range(value: Any) -> Any:
 
 
 class CircularApertureSpec(_Strict):
-    diameter: PositiveLength
+    diameter: ApertureLength
     center: Vector2 = (0.0, 0.0)
 
 
 class RectangularApertureSpec(_Strict):
-    width: PositiveLength
-    height: PositiveLength
+    width: ApertureLength
+    height: ApertureLength
     center: Vector2 = (0.0, 0.0)
 
 
@@ -102,6 +111,27 @@ ApertureSpec = Annotated[
 ]
 
 
+Row6 = tuple[Finite, Finite, Finite, Finite, Finite, Finite]
+
+
+class MotionSpec(_Strict):
+    """How an element's motor DOFs move it: ``pose offset = matrix @ [dx, dy, dz, dtilt_x, dtilt_y, dtilt_z]``.
+
+    Rows are the pose numbers that change (x, y, z in mm; tilt_x, tilt_y, tilt_z in degrees), columns
+    the DOF offsets the motors are set to (same order and units). The identity (the default) means each
+    motor moves exactly its own pose number. Columns of DOFs the element does not adjust are unused.
+    """
+
+    matrix: tuple[Row6, Row6, Row6, Row6, Row6, Row6]
+
+    @classmethod
+    def identity(cls) -> MotionSpec:
+        return cls(matrix=tuple(tuple(1.0 if r == c else 0.0 for c in range(6)) for r in range(6)))
+
+    def is_identity(self) -> bool:
+        return self.matrix == MotionSpec.identity().matrix
+
+
 class _ElementBase(_Strict):
     name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")]
     pose: PoseSpec = PoseSpec()
@@ -109,6 +139,7 @@ class _ElementBase(_Strict):
     facing: Literal["+z", "-z"] = "+z"
     adjust: dict[DofName, DofRange] | None = None
     fixed: bool | None = None
+    motion: MotionSpec | None = None  # default: the identity (each motor moves its own pose number)
 
     @field_validator("adjust", mode="before")
     @classmethod
@@ -142,15 +173,23 @@ ElementSpec = Annotated[PlaneSpec | ConcaveSpec | CylindricalSpec | CollimatingS
 ELEMENT_TYPES = ("plane", "concave", "cylindrical", "collimating")
 
 
+def _nonzero_direction(value):
+    if sum(v * v for v in value) < 1e-18:
+        raise ValueError(f"direction {list(value)} has zero length: give the way the beam leaves the source")
+    return value
+
+
 class GaussianSourceSpec(_Strict):
     type: Literal["gaussian"]
     position: Vector3 = (0.0, 0.0, 0.0)
     direction: Vector3 = (0.0, 0.0, 1.0)
-    waist: PositiveLength
-    divergence: Annotated[float, Field(ge=0, lt=90, allow_inf_nan=False)]
+    waist: ApertureLength
+    divergence: Annotated[float, Field(strict=True, ge=0, lt=90, allow_inf_nan=False)]
+
+    _direction = field_validator("direction")(classmethod(lambda cls, v: _nonzero_direction(v)))
 
 
-HalfAngle = Annotated[float, Field(gt=0, lt=90, allow_inf_nan=False)]
+HalfAngle = Annotated[float, Field(strict=True, gt=0, lt=90, allow_inf_nan=False)]
 
 
 class PointSourceSpec(_Strict):
@@ -159,10 +198,38 @@ class PointSourceSpec(_Strict):
     direction: Vector3 = (0.0, 0.0, 1.0)
     half_angle: HalfAngle | tuple[HalfAngle, HalfAngle]  # degrees; a pair makes an elliptical cone
     profile: Literal["gaussian", "uniform"] = "gaussian"
-    core_diameter: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
+    core_diameter: Annotated[float, Field(strict=True, ge=0, le=MAX_APERTURE, allow_inf_nan=False)] = 0.0
+
+    _direction = field_validator("direction")(classmethod(lambda cls, v: _nonzero_direction(v)))
 
 
 SourceSpec = Annotated[GaussianSourceSpec | PointSourceSpec, Field(discriminator="type")]
+
+
+Vector4 = tuple[Finite, Finite, Finite, Finite]
+
+
+class ReadoutSpec(_Strict):
+    """The measurement model of the spot readout: reported ``[cx, cy, a, b] = scale * traced + offset``.
+
+    ``scale`` is dimensionless, ``offset`` in mm, each per component. The traced state is the hits'
+    centre and 2-sigma half-widths; a camera's or a program's spot fit may report other widths (an RMS
+    radius, a fitted Gaussian's sigma, a pixel scale that is off): this says how, without bending the
+    geometry to imitate it. Default: scale 1 and offset 0.
+    """
+
+    scale: Vector4 = (1.0, 1.0, 1.0, 1.0)
+    offset: Vector4 = (0.0, 0.0, 0.0, 0.0)
+
+    @field_validator("scale")
+    @classmethod
+    def _positive(cls, value):
+        if not all(v > 0 for v in value):
+            raise ValueError(f"scale {list(value)} must be > 0 in every component")
+        return value
+
+    def is_identity(self) -> bool:
+        return self.scale == (1.0, 1.0, 1.0, 1.0) and self.offset == (0.0, 0.0, 0.0, 0.0)
 
 
 class DetectorSpec(_Strict):
@@ -170,8 +237,14 @@ class DetectorSpec(_Strict):
     pose: PoseSpec = PoseSpec()
     width: PositiveLength
     height: PositiveLength
-    pixels: tuple[Annotated[int, Field(gt=0)], Annotated[int, Field(gt=0)]] | None = None
-    min_arrived_fraction: Annotated[float, Field(gt=0, le=1)] = 0.05
+    pixels: (
+        tuple[
+            Annotated[int, Field(strict=True, gt=0, le=100_000)], Annotated[int, Field(strict=True, gt=0, le=100_000)]
+        ]
+        | None
+    ) = None
+    min_arrived_fraction: Annotated[float, Field(strict=True, gt=0, le=1)] = 0.05
+    readout: ReadoutSpec | None = None  # default: the traced state as it is
 
 
 class BeamlineSpec(_Strict):
@@ -180,7 +253,8 @@ class BeamlineSpec(_Strict):
     source: SourceSpec
     elements: Annotated[list[ElementSpec], Field(min_length=1)]
     detector: DetectorSpec
-    rays: Annotated[int, Field(ge=16)] = 4096
+    rays: Annotated[int, Field(strict=True, ge=16, le=MAX_RAYS)] = 4096
+    calibration: dict[str, Any] | None = None  # provenance written by optics_twin.calibrate; not read by the physics
 
 
 _TAGS = set(ELEMENT_TYPES) | {"circle", "rectangle", "gaussian", "point"}
@@ -216,6 +290,10 @@ def _format_errors(path: str, raw: dict, error: ValidationError) -> str:
             message = "missing (required)"
         elif err["type"] == "extra_forbidden":
             message = "unknown field"
+        elif err["type"] in ("float_type", "int_type") and isinstance(err.get("input"), str):
+            message = f"a number is needed, got the string {err['input']!r} (write numbers without quotes)"
+        elif err["type"] in ("float_type", "int_type") and isinstance(err.get("input"), bool):
+            message = f"a number is needed, got {str(err['input']).lower()}"
         lines.append(f"{path}: {where}, field '{field}': {message}")
     return "\n".join(lines)
 
@@ -236,6 +314,17 @@ def _check_cross_fields(path: str, spec: BeamlineSpec) -> None:
             problems.append(f"{where}, field 'fixed': an element with 'adjust' cannot be 'fixed: true'")
         elif element.adjust is not None and not element.adjust:
             problems.append(f"{where}, field 'adjust': empty; list DOFs or use 'fixed: true'")
+        elif element.fixed is False and not element.adjust:
+            problems.append(f"{where}, field 'fixed': 'fixed: false' needs the adjustable DOFs ('adjust')")
+        for name, dof in (element.adjust or {}).items():
+            limit, unit = (MAX_TILT_RANGE, "degrees") if name.startswith("tilt") else (MAX_TRANSLATION_RANGE, "mm")
+            if max(abs(v) for v in dof.range) > limit:
+                problems.append(
+                    f"{where}, field 'adjust.{name}.range': {list(dof.range)} is beyond any motor's travel "
+                    f"(at most +-{limit:g} {unit})"
+                )
+        if element.motion is not None and not element.adjust:
+            problems.append(f"{where}, field 'motion': a motion model needs adjustable DOFs ('adjust')")
     if problems:
         raise BeamlineError("\n".join(problems))
 
@@ -252,17 +341,68 @@ def parse_beamline(raw: Any, path: str = "<beamline>") -> BeamlineSpec:
     return spec
 
 
+_BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # the C loader where libyaml is there
+
+
+class _UniqueKeyLoader(_BaseLoader):
+    """A safe YAML loader that refuses duplicate keys (YAML would silently keep the last one)."""
+
+
+def _unique_mapping(loader, node, deep=False):
+    keys = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in keys:
+            mark = key_node.start_mark
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r} (line {mark.line + 1}): each field may appear once", mark
+            )
+        keys.add(key)
+    return loader.construct_mapping(node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
+
+
+def _depth(value, level=0) -> int:
+    if level > MAX_NESTING:
+        return level
+    if isinstance(value, dict):
+        return max([_depth(v, level + 1) for v in value.values()], default=level + 1)
+    if isinstance(value, list):
+        return max([_depth(v, level + 1) for v in value], default=level + 1)
+    return level
+
+
 def read_beamline(path: str | Path) -> tuple[BeamlineSpec, bytes]:
-    """Read and validate a beamline file; return the spec and the file's bytes (for hashing)."""
+    """Read and validate a beamline file; return the spec and the file's bytes (for hashing).
+
+    Only a regular file of at most ``MAX_FILE_BYTES`` is read (a FIFO or a device must not hang the
+    program), with a safe loader that also refuses duplicate keys and deep nesting.
+    """
     path = Path(path)
     try:
-        data = path.read_bytes()
+        if not path.exists():
+            raise BeamlineError(f"{path}: cannot read the file (no such file)")
+        if not path.is_file():
+            raise BeamlineError(f"{path}: not a regular file (a beamline must be a YAML file)")
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise BeamlineError(f"{path}: {size} bytes is too large for a beamline file (at most {MAX_FILE_BYTES})")
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)
     except OSError as error:
         raise BeamlineError(f"{path}: cannot read the file ({error.strerror})") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise BeamlineError(f"{path}: too large for a beamline file (at most {MAX_FILE_BYTES} bytes)")
     try:
-        raw = yaml.safe_load(data)
+        raw = yaml.load(data, Loader=_UniqueKeyLoader)  # noqa: S506 (a safe loader, with duplicate keys refused)
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         raise BeamlineError(f"{path}: not valid YAML{at}: {getattr(error, 'problem', error)}") from None
+    except RecursionError:
+        raise BeamlineError(f"{path}: nested too deeply to be a beamline file") from None
+    if _depth(raw) > MAX_NESTING:
+        raise BeamlineError(f"{path}: nested more than {MAX_NESTING} levels deep: not a beamline file")
     return parse_beamline(raw, str(path)), data

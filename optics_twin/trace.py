@@ -22,8 +22,9 @@ import sys
 
 import torch
 
+from optics_twin import cli
 from optics_twin.beamline import Beamline, load
-from optics_twin.schema import BeamlineError
+from optics_twin.schema import MAX_RAYS, BeamlineError
 
 
 def parse_settings(items: list[str]) -> dict[str, float]:
@@ -97,25 +98,34 @@ def _print_table(report: dict) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser (also used by the docs tests to check every documented command)."""
-    parser = argparse.ArgumentParser(prog="python -m optics_twin.trace", description=__doc__.split("\n\n")[0])
+    parser = cli.Parser(prog="python -m optics_twin.trace", description=__doc__.split("\n\n")[0])
     parser.add_argument("beamline", help="beamline YAML file")
-    parser.add_argument("--set", dest="settings", action="append", default=[], metavar="ELEMENT.FIELD=VALUE")
-    parser.add_argument("--rays", type=int, default=None, help="number of rays (default: the YAML's)")
-    parser.add_argument("--seed", type=int, default=None, help="random rays with this seed")
+    parser.add_argument(
+        "--set",
+        dest="settings",
+        action="append",
+        default=[],
+        metavar="ELEMENT.FIELD=VALUE",
+        help="offset one pose number from nominal (mm for x, y, z; degrees for tilts); repeatable",
+    )
+    parser.add_argument(
+        "--rays", type=cli.int_range(16, MAX_RAYS), default=None, help="number of rays (default: the YAML's)"
+    )
+    parser.add_argument("--seed", type=cli.seed, default=None, help="random rays with this seed (default: Sobol)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--float32", action="store_true", help="trace in float32 (default float64)")
-    parser.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
+    parser.add_argument("--device", type=cli.device, default="cpu", help="torch device, e.g. cpu or cuda")
     parser.add_argument("--rerun", action="store_true", help="spawn the Rerun viewer with the ray paths")
-    parser.add_argument("--save", metavar="FILE.rrd", help="write a Rerun recording (never spawns a viewer)")
-    parser.add_argument("--max-rays", type=int, default=200, help="rays drawn in the recording")
+    parser.add_argument(
+        "--save", type=cli.output_file, metavar="FILE.rrd", help="write a Rerun recording (never spawns a viewer)"
+    )
+    parser.add_argument("--max-rays", type=cli.positive_int, default=200, help="rays drawn in the recording")
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        if args.rays is not None and args.rays < 16:
-            raise BeamlineError(f"--rays {args.rays}: need at least 16 rays")
         beamline = load(args.beamline)
         report = spot_report(
             beamline,

@@ -54,9 +54,15 @@ def test_lost_beam_is_reported_not_crashed(capsys):
         (["--set", "m1.spin=1"], "unknown field 'spin'"),
         (["--set", "m1.tilt_x"], "expected ELEMENT.FIELD=VALUE"),
         (["--set", "m1.tilt_x=abc"], "not a number"),
-        (["--rays", "3"], "at least 16 rays"),
     ],
 )
 def test_bad_options_exit_2(capsys, args, text):
     assert main([SYSTEM1, *args]) == 2
     assert text in capsys.readouterr().err
+
+
+def test_an_option_out_of_its_range_is_named_in_one_line(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main([SYSTEM1, "--rays", "3"])
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2 and "--rays" in err and "must be in [16" in err and len(err.splitlines()) == 1

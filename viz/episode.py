@@ -13,18 +13,19 @@ the beam is lost, or ``--max-steps``.
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 import rerun as rr
 
+from optics_twin import cli
 from optics_twin.backends import RaytraceBackend
 from optics_twin.beamline import load
 from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.schema import BeamlineError
+from rl.aligners.policy import policy_input
 from rl.checkpoints import load_agent
 from rl.env import AlignmentTask, wmae
-from rl.evaluate import evaluation_pairs, policy_input
+from rl.evaluate import evaluation_pairs
 from viz.rerun_log import close_recording, log_beamline, log_detector, log_rays, open_recording
 
 STATE_NAMES = ("cx", "cy", "a", "b")
@@ -82,16 +83,16 @@ def record_episode(
     return outcome
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser() -> cli.Parser:
     """The command-line parser (also used by the docs tests to check every documented command)."""
-    parser = argparse.ArgumentParser(prog="python -m viz.episode", description=__doc__.split("\n\n")[0])
-    parser.add_argument("checkpoint")
-    parser.add_argument("--beamline", help="default: the checkpoint's (must be the same file)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--max-steps", type=int, default=10)
-    parser.add_argument("--epsilon", type=float, default=0.05)
-    parser.add_argument("--max-rays", type=int, default=150)
-    parser.add_argument("--save", metavar="FILE.rrd")
+    parser = cli.Parser(prog="python -m viz.episode", description=__doc__.split("\n\n")[0])
+    parser.add_argument("checkpoint", help="agent checkpoint (.pt)")
+    parser.add_argument("--beamline", help="beamline YAML (default: the checkpoint's; must have the same physics)")
+    parser.add_argument("--seed", type=cli.seed, default=0, help="seed of the (initial, target) pair")
+    parser.add_argument("--max-steps", type=cli.positive_int, default=10, help="steps before the episode stops")
+    parser.add_argument("--epsilon", type=cli.positive_float, default=0.05, help="success threshold on WMAE, mm")
+    parser.add_argument("--max-rays", type=cli.positive_int, default=150, help="rays drawn per step")
+    parser.add_argument("--save", type=cli.output_file, metavar="FILE.rrd", help="write a Rerun recording")
     parser.add_argument("--rerun", action="store_true", help="spawn the viewer")
     return parser
 

@@ -9,22 +9,19 @@ orange lost). The third panel is the detector (mm) with the hits and the 2-sigma
 
 from __future__ import annotations
 
-import argparse
 import sys
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
-
-from optics_twin.beamline import Beamline, load  # noqa: E402
-from optics_twin.pose import rotation_matrix  # noqa: E402
-from optics_twin.schema import BeamlineError  # noqa: E402
-from optics_twin.trace import parse_settings  # noqa: E402
-from viz.meshes import detector_mesh, mirror_mesh  # noqa: E402
-from viz.rerun_log import ray_strips  # noqa: E402
+from optics_twin import cli
+from optics_twin.beamline import Beamline, load
+from optics_twin.pose import rotation_matrix
+from optics_twin.schema import BeamlineError
+from optics_twin.trace import parse_settings
+from viz.meshes import detector_mesh, mirror_mesh
+from viz.rerun_log import ray_strips
 
 
 def _placed(vertices: np.ndarray, pose: np.ndarray) -> np.ndarray:
@@ -89,18 +86,26 @@ def draw(beamline: Beamline, offsets=None, max_rays: int = 60):
     return fig
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser() -> cli.Parser:
     """The command-line parser (also used by the docs tests to check every documented command)."""
-    parser = argparse.ArgumentParser(prog="python -m viz.layout", description=__doc__.split("\n\n")[0])
-    parser.add_argument("beamline")
-    parser.add_argument("--png", required=True, help="image file to write")
-    parser.add_argument("--set", dest="settings", action="append", default=[], metavar="ELEMENT.FIELD=VALUE")
-    parser.add_argument("--max-rays", type=int, default=60)
+    parser = cli.Parser(prog="python -m viz.layout", description=__doc__.split("\n\n")[0])
+    parser.add_argument("beamline", help="beamline YAML file")
+    parser.add_argument("--png", required=True, type=cli.output_file, help="image file to write")
+    parser.add_argument(
+        "--set",
+        dest="settings",
+        action="append",
+        default=[],
+        metavar="ELEMENT.FIELD=VALUE",
+        help="offset one pose number (mm or degrees); repeatable",
+    )
+    parser.add_argument("--max-rays", type=cli.positive_int, default=60, help="rays drawn")
     return parser
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    plt.switch_backend("Agg")  # a command writes a file; only the command, never an import, picks the backend
     try:
         beamline = load(args.beamline)
         fig = draw(beamline, beamline.offsets_from_settings(parse_settings(args.settings)), args.max_rays)
