@@ -10,6 +10,7 @@ spot states ``[cx, cy, a, b]`` (mm) and a beam-arrived mask out.
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,7 +21,14 @@ import torch
 from optics_twin.apertures import CircularAperture, RectangularAperture
 from optics_twin.ellipse import SpotStats, spot_stats
 from optics_twin.pose import POSE_FIELDS
-from optics_twin.schema import BeamlineError, BeamlineSpec, CircularApertureSpec, read_beamline
+from optics_twin.schema import (
+    BeamlineError,
+    BeamlineSpec,
+    CircularApertureSpec,
+    MotionSpec,
+    ReadoutSpec,
+    read_beamline,
+)
 from optics_twin.source import GaussianBeam, PointSource, Source
 from optics_twin.surfaces import Cylinder, Paraboloid, Plane, Sphere, Surface
 from optics_twin.tracer import DetectorPlane, Mirror, TraceResult, trace
@@ -82,7 +90,8 @@ class Beamline:
         self.spec = spec
         self.path = path
         self.name = spec.name
-        self.sha256 = hashlib.sha256(file_bytes).hexdigest()
+        self.sha256 = physics_hash(spec)
+        self.file_sha256 = hashlib.sha256(file_bytes).hexdigest()
         self.source = _source(spec.source)
         self.mirrors = [
             Mirror(
@@ -108,9 +117,17 @@ class Beamline:
                     r = e.adjust[field]
                     step = r.step if r.step is not None else (r.range[1] - r.range[0]) / 2.0
                     self.dofs.append(Dof(f"{e.name}.{field}", e.name, k, field, r.range[0], r.range[1], step))
+        # the motion model: DOF j moves the pose numbers of its element along column j of the
+        # element's motion matrix (the identity unless the file says otherwise)
+        self.motion = np.array(
+            [np.array((e.motion or MotionSpec.identity()).matrix, dtype=float) for e in spec.elements]
+        )
         self._selection = np.zeros((len(self.dofs), len(self.mirrors) + 1, 6))
         for j, dof in enumerate(self.dofs):
-            self._selection[j, dof.element_index, POSE_FIELDS.index(dof.field)] = 1.0
+            self._selection[j, dof.element_index, :] = self.motion[dof.element_index][:, POSE_FIELDS.index(dof.field)]
+        readout = spec.detector.readout or ReadoutSpec()
+        self.readout_scale = np.array(readout.scale, dtype=float)
+        self.readout_offset = np.array(readout.offset, dtype=float)
         self._ray_cache: dict[tuple, tuple[torch.Tensor, torch.Tensor]] = {}
 
     # --- description -----------------------------------------------------------------------------
@@ -212,10 +229,15 @@ class Beamline:
         return trace(self.mirrors, self.detector, origins, directions, mirror_poses, detector_pose, paths)
 
     def spot(self, dofs=None, **kwargs) -> Spot:
-        """Trace and reduce to the spot: state, ellipse, ray counts and losses per element."""
+        """Trace and reduce to the spot: state, ellipse, ray counts and losses per element.
+
+        The spot's ``state`` is what the detector reports, after its readout model
+        (``detector.readout``: scale and offset per component); the ellipse is the traced geometry.
+        """
         result = self.trace(dofs, **kwargs)
         n = result.u.shape[-1]
         stats = spot_stats(result.u, result.v, result.arrived, self.min_arrived(n))
+        stats.state = apply_readout(stats.state, stats.valid, self.readout_scale, self.readout_offset)
         return Spot(stats=stats, launched=n, lost=result.lost_counts(self.element_names), result=result)
 
     def state(self, dofs, *, n_rays: int | None = None, seed: int | None = None, dtype=torch.float64, device=None):
@@ -232,6 +254,10 @@ class Beamline:
         single = np.ndim(dofs) == 1
         dofs_t = self._as_dofs(dofs, dtype, device)
         n = n_rays or self.n_rays
+        if dofs_t.shape[0] == 0:  # an empty batch has an empty answer
+            states_t = dofs_t.new_zeros((0, 4))
+            valid_t = torch.zeros(0, dtype=torch.bool, device=dofs_t.device)
+            return (states_t, valid_t) if as_torch else (states_t.cpu().numpy(), valid_t.cpu().numpy())
         chunk = max(1, _MAX_RAYS_PER_CHUNK // n)
         states, valid = [], []
         for start in range(0, dofs_t.shape[0], chunk):
@@ -256,10 +282,39 @@ class Beamline:
                 f"{self.path}: expected DOF vectors of shape (n, {len(self.dofs)}) in the order "
                 f"{self.dof_names}, got {tuple(dofs_t.shape)}"
             )
+        if not torch.isfinite(dofs_t).all():
+            rows = torch.nonzero(~torch.isfinite(dofs_t).all(1)).flatten().tolist()
+            raise ValueError(f"{self.path}: DOF offsets must be finite numbers (NaN or inf in rows {rows[:5]})")
         return dofs_t
+
+    def matches(self, sha256: str) -> bool:
+        """Whether a checkpoint's recorded beamline hash is this beamline: its physics hash, or (for
+        checkpoints made before physics hashes) the SHA-256 of this file's bytes."""
+        return sha256 in (self.sha256, self.file_sha256)
 
     def __repr__(self) -> str:
         return f"Beamline({self.name!r}, {len(self.mirrors)} mirrors, {len(self.dofs)} DOFs, path={self.path!r})"
+
+
+def physics_hash(spec: BeamlineSpec) -> str:
+    """SHA-256 of what the physics reads: the validated model without its name, description and
+    calibration notes, so editing a comment or the description keeps agents and surrogates valid."""
+    model = spec.model_dump(mode="json", exclude={"name", "description", "calibration"}, warnings=False)
+    return hashlib.sha256(json.dumps(model, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+
+
+def apply_readout(state: torch.Tensor, valid: torch.Tensor, scale, offset) -> torch.Tensor:
+    """Reported states ``scale * state + offset`` (per component; mm) where ``valid``, zeros elsewhere.
+
+    With the identity readout (scale 1, offset 0) the traced state is returned unchanged, bit for bit.
+    """
+    scale = np.asarray(scale, float) if not isinstance(scale, torch.Tensor) else scale
+    offset = np.asarray(offset, float) if not isinstance(offset, torch.Tensor) else offset
+    if not isinstance(scale, torch.Tensor) and (scale == 1.0).all() and (offset == 0.0).all():
+        return state
+    scale_t = torch.as_tensor(scale, dtype=state.dtype, device=state.device)
+    offset_t = torch.as_tensor(offset, dtype=state.dtype, device=state.device)
+    return torch.where(valid[:, None], state * scale_t + offset_t, torch.zeros_like(state))
 
 
 def load(path: str | Path) -> Beamline:

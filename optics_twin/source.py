@@ -25,6 +25,7 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+import torch
 from scipy.special import ndtri
 from scipy.stats import qmc
 
@@ -127,3 +128,94 @@ class PointSource:
 
 
 Source = GaussianBeam | PointSource
+
+
+def _up_vector(direction) -> np.ndarray:
+    """The helper axis of :func:`transverse_frame` for ``direction`` (ŷ, or x̂ within 26° of ±y)."""
+    e3 = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    return np.array([0.0, 1.0, 0.0]) if abs(e3[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+
+
+def _torch_frame(direction: torch.Tensor, up: np.ndarray) -> torch.Tensor:
+    """:func:`transverse_frame` in torch for directions (B, 3): frames (B, 3, 3) with rows e1, e2, e3."""
+    e3 = direction / torch.linalg.norm(direction, dim=-1, keepdim=True)
+    up_t = torch.as_tensor(up, dtype=direction.dtype, device=direction.device).expand_as(e3)
+    e1 = torch.linalg.cross(up_t, e3, dim=-1)
+    e1 = e1 / torch.linalg.norm(e1, dim=-1, keepdim=True)
+    return torch.stack([e1, torch.linalg.cross(e3, e1, dim=-1), e3], dim=1)
+
+
+def _torch_directions(frame: torch.Tensor, ax: torch.Tensor, ay: torch.Tensor) -> torch.Tensor:
+    """Unit directions (B, N, 3) at angles ``ax``, ``ay`` (B, N) radians from e3 towards e1 and e2."""
+    local = torch.stack([torch.tan(ax), torch.tan(ay), torch.ones_like(ax)], dim=-1)
+    return (local / torch.linalg.norm(local, dim=-1, keepdim=True)) @ frame
+
+
+def differentiable_rays(
+    source: Source, n: int, seed: int | None = None, dtype=torch.float64, device=None, **overrides
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """The rays of ``source`` as torch origins (mm) and unit directions, differentiable in its numbers.
+
+    The same samples and formulas as ``source.rays(n, seed)`` (agreeing to rounding), but any of the
+    source's fields may be given as a torch tensor in ``overrides`` (``position`` (3,) mm, ``direction``
+    (3,), ``waist`` mm, ``divergence`` deg for a :class:`GaussianBeam`; ``half_angle`` (2,) deg and
+    ``core_diameter`` mm for a :class:`PointSource`), and gradients flow to them: what calibrating a
+    source needs. Overrides with a leading batch dimension B (``position`` (B, 3), ``waist`` (B,), ...)
+    give every configuration its own source and rays of shape (B, 3, n); otherwise they are (3, n). The
+    transverse frame's helper axis is the one of the source's own direction, so a small change of
+    direction moves the frame smoothly.
+    """
+    up = _up_vector(source.direction)
+    batched = any(
+        isinstance(v, torch.Tensor) and v.ndim == (1 if k in ("waist", "divergence", "core_diameter") else 2)
+        for k, v in overrides.items()
+    )
+
+    def value(name, default, vector: bool) -> torch.Tensor:
+        v = overrides.get(name, default)
+        v = v if isinstance(v, torch.Tensor) else torch.as_tensor(np.asarray(v, float), dtype=dtype, device=device)
+        return v.reshape(-1, v.shape[-1]) if vector else v.reshape(-1, 1)  # (B or 1, k) / (B or 1, 1)
+
+    position = value("position", source.position, True)[:, None, :]  # (B, 1, 3)
+    frame = _torch_frame(value("direction", source.direction, True), up)  # (B, 3, 3)
+    u_np = uniform_samples(n, 4, seed)
+    if isinstance(source, GaussianBeam):
+        g = torch.as_tensor(ndtri(u_np), dtype=dtype, device=device)
+        sigma_r = 0.5 * value("waist", source.waist, False)  # (B, 1)
+        sigma_a = 0.5 * torch.deg2rad(value("divergence", source.divergence, False))
+        origins = (
+            position
+            + (sigma_r * g[:, 0])[..., None] * frame[:, None, 0]
+            + (sigma_r * g[:, 1])[..., None] * frame[:, None, 1]
+        )
+        directions = _torch_directions(frame, sigma_a * g[:, 2], sigma_a * g[:, 3])
+    else:
+        u = torch.as_tensor(u_np, dtype=dtype, device=device)
+        alphas = torch.deg2rad(value("half_angle", np.broadcast_to(source.half_angle, 2).astype(float), True))
+        alpha_1, alpha_2 = alphas[:, 0:1], alphas[:, 1:2]  # (B, 1)
+        if source.profile == "gaussian":
+            g = torch.as_tensor(ndtri(u_np[:, 0:2]), dtype=dtype, device=device)
+            directions = _torch_directions(frame, 0.5 * alpha_1 * g[:, 0], 0.5 * alpha_2 * g[:, 1])
+        else:
+            alpha = torch.maximum(alpha_1, alpha_2)
+            cos_t = 1.0 - u[:, 0] * (1.0 - torch.cos(alpha))
+            tan_t = torch.sqrt(1.0 - cos_t**2) / cos_t
+            phi = 2.0 * math.pi * u[:, 1]
+            scale_1, scale_2 = torch.tan(alpha_1) / torch.tan(alpha), torch.tan(alpha_2) / torch.tan(alpha)
+            local = torch.stack(
+                [scale_1 * tan_t * torch.cos(phi), scale_2 * tan_t * torch.sin(phi), torch.ones_like(tan_t)], -1
+            )
+            directions = (local / torch.linalg.norm(local, dim=-1, keepdim=True)) @ frame
+        r = 0.5 * value("core_diameter", source.core_diameter, False) * torch.sqrt(u[:, 2])
+        phi = 2.0 * math.pi * u[:, 3]
+        origins = (
+            position
+            + (r * torch.cos(phi))[..., None] * frame[:, None, 0]
+            + (r * torch.sin(phi))[..., None] * frame[:, None, 1]
+        )
+    batch = max(origins.shape[0], directions.shape[0])
+    origins = origins.transpose(1, 2).expand(batch, 3, n)  # (B, 3, n)
+    directions = directions.transpose(1, 2).expand(batch, 3, n)
+    if not batched:
+        return origins[0], directions[0]
+    return origins, directions

@@ -25,6 +25,15 @@ import torch
 _TINY = 1e-300
 
 
+def _per_config(value, ndim: int):
+    """A surface number as given (a float or 0-d tensor), or a (B,) tensor of one value per configuration
+    reshaped to broadcast against ``(B, ...)`` arrays of ``ndim`` dimensions: calibration traces a batch
+    in which every configuration has its own radius or focal length."""
+    if isinstance(value, torch.Tensor) and value.ndim == 1:
+        return value.reshape(-1, *([1] * (ndim - 1)))
+    return value
+
+
 def _dot(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
     """Per-ray dot product of (B, 3, N) vectors, (B, N); written out, as a strided sum is slow on CPU."""
     return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1] + a[:, 2] * b[:, 2]
@@ -125,13 +134,13 @@ class Sphere(Surface):
 
     def intersect(self, o, d):
         p, t0 = _shift_to_vertex_plane(o, d)
-        R = self.radius
+        R = _per_config(self.radius, 2)
         b = _dot(d, p) - R * d[:, 2]
         c = _dot(p, p) - 2.0 * R * p[:, 2]
         return _nearest_forward(t0, _vertex_side(p, d, 1.0, b, c, R))  # a = |d|^2 = 1
 
     def normal(self, p):
-        n = p * (-1.0 / self.radius)  # (centre - p) / R with the centre at (0, 0, R)
+        n = p * (-1.0 / _per_config(self.radius, 3))  # (centre - p) / R with the centre at (0, 0, R)
         n[:, 2] += 1.0
         return n
 
@@ -159,7 +168,7 @@ class Cylinder(Surface):
 
     def intersect(self, o, d):
         p, t0 = _shift_to_vertex_plane(o, d)
-        R, k = self.radius, self._curved
+        R, k = _per_config(self.radius, 2), self._curved
         a = d[:, k] ** 2 + d[:, 2] ** 2
         b = d[:, k] * p[:, k] + d[:, 2] * (p[:, 2] - R)
         c = p[:, k] ** 2 + p[:, 2] ** 2 - 2.0 * R * p[:, 2]
@@ -168,8 +177,9 @@ class Cylinder(Surface):
     def normal(self, p):
         n = torch.zeros_like(p)
         k = self._curved
-        n[:, k] = -p[:, k] / self.radius
-        n[:, 2] = (self.radius - p[:, 2]) / self.radius
+        R = _per_config(self.radius, 2)
+        n[:, k] = -p[:, k] / R
+        n[:, 2] = (R - p[:, 2]) / R
         return n
 
 
@@ -189,7 +199,7 @@ class Paraboloid(Surface):
 
     def intersect(self, o, d):
         p, t0 = _shift_to_vertex_plane(o, d)
-        f = self.focal_length
+        f = _per_config(self.focal_length, 2)
         a = d[:, 0] ** 2 + d[:, 1] ** 2
         b = d[:, 0] * p[:, 0] + d[:, 1] * p[:, 1] - 2.0 * f * d[:, 2]
         c = p[:, 0] ** 2 + p[:, 1] ** 2 - 4.0 * f * p[:, 2]
@@ -197,10 +207,9 @@ class Paraboloid(Surface):
         return _nearest_forward(t0, [(t_small, ok_small), (t_large, ok_large)])
 
     def normal(self, p):
-        scale = torch.rsqrt(1.0 + (p[:, 0] ** 2 + p[:, 1] ** 2) / (2.0 * self.focal_length) ** 2)
-        return torch.stack(
-            [-p[:, 0] * scale / (2.0 * self.focal_length), -p[:, 1] * scale / (2.0 * self.focal_length), scale], dim=1
-        )
+        f = _per_config(self.focal_length, 2)
+        scale = torch.rsqrt(1.0 + (p[:, 0] ** 2 + p[:, 1] ** 2) / (2.0 * f) ** 2)
+        return torch.stack([-p[:, 0] * scale / (2.0 * f), -p[:, 1] * scale / (2.0 * f), scale], dim=1)
 
 
 def _vertex_side(p, d, a, b, c, R):

@@ -35,13 +35,14 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
+from optics_twin import cli
 from optics_twin.beamline import Beamline
 from optics_twin.beamline import load as load_beamline
-from optics_twin.checkpoint_io import check_same_beamline, read_checkpoint
-from optics_twin.reference import load_dataset
+from optics_twin.checkpoint_io import check_same_beamline, read_checkpoint, require_keys, save_checkpoint
+from optics_twin.reference import read_dataset
 from optics_twin.schema import BeamlineError
 
-FORMAT = "optics-twin-surrogate/1"
+FORMAT = "optics-twin-surrogate/2"
 WMAE_BINS = (0.01, 0.05, 0.1)
 
 
@@ -73,7 +74,10 @@ class FitConfig:
     lr: float = 2e-3
     weight_decay: float = 0.0
     huber_delta: float = 1.0
-    holdout: float = 0.1
+    holdout: float = 0.1  # fraction held out for the report, never trained on
+    validation: float = 0.1  # fraction of the rest that picks the epoch kept (early stopping)
+    loss_weights: str = "wmae"  # "wmae": errors weighed in mm as WMAE weighs them; "standard": equally
+    save_every: int = 25  # epochs between saves of the best network so far (with --out)
     seed: int = 0
 
 
@@ -122,9 +126,17 @@ class Surrogate:
         return states.double().cpu().numpy(), valid.cpu().numpy()
 
 
+REQUIRED_KEYS = ("state_dict", "dof_names", "dof_low", "dof_high", "state_mean", "state_std", "beamline_sha256")
+
+
 def load(path: str | Path, device=None) -> Surrogate:
-    """Load a surrogate checkpoint written by ``fit``."""
-    return Surrogate(read_checkpoint(path, FORMAT, "surrogate"), device)
+    """Load a surrogate checkpoint written by ``fit`` (checked; see :mod:`optics_twin.checkpoint_io`)."""
+    saved = read_checkpoint(path, FORMAT, "surrogate")
+    require_keys(path, saved, REQUIRED_KEYS, "surrogate")
+    try:
+        return Surrogate(saved, device)
+    except (RuntimeError, ValueError, KeyError, TypeError) as error:
+        raise BeamlineError(f"{path}: the surrogate checkpoint does not fit its network ({str(error)[:200]})") from None
 
 
 def trace_samples(beamline: Beamline, n: int, seed: int, batch: int = 512) -> tuple[np.ndarray, ...]:
@@ -153,15 +165,36 @@ def error_report(predicted: np.ndarray, pred_valid: np.ndarray, states: np.ndarr
     }
 
 
+def _split(n: int, config: FitConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Seeded (held-out, validation, training) indices: the held-out part is never seen; the validation
+    part of the rest picks the epoch to keep (early stopping)."""
+    order = np.random.default_rng(config.seed).permutation(n)
+    n_hold = max(1, int(round(config.holdout * n)))
+    hold, rest = order[:n_hold], order[n_hold:]
+    n_val = max(1, int(round(config.validation * len(rest)))) if config.validation > 0 else 0
+    return hold, rest[:n_val], rest[n_val:]
+
+
 def fit(
-    dofs: np.ndarray, states: np.ndarray, valid: np.ndarray, beamline: Beamline, config: FitConfig, source: dict
+    dofs: np.ndarray,
+    states: np.ndarray,
+    valid: np.ndarray,
+    beamline: Beamline,
+    config: FitConfig,
+    source: dict,
+    on_best=None,
 ) -> dict:
-    """Train a surrogate on samples; return the checkpoint dict (with its held-out report)."""
+    """Train a surrogate on samples; return the checkpoint dict (with its held-out report).
+
+    The weights kept are those of the epoch with the lowest validation WMAE (mm), not the last
+    epoch's: with a few thousand measured samples the network otherwise overfits. ``on_best`` (if
+    given) is called with the checkpoint dict whenever the validation error improves, at most every
+    ``config.save_every`` epochs, so an interrupted fit leaves its best network so far.
+    """
     torch.manual_seed(config.seed)
-    rng = np.random.default_rng(config.seed)
-    order = rng.permutation(len(dofs))
-    n_hold = max(1, int(round(config.holdout * len(dofs))))
-    hold, train = order[:n_hold], order[n_hold:]
+    hold, val, train = _split(len(dofs), config)
+    if not valid[train].any():
+        raise BeamlineError("no training sample with the beam on the detector: nothing to fit")
     low, high = beamline.dof_bounds
     mean = states[train][valid[train]].mean(0)
     std = states[train][valid[train]].std(0) + 1e-9
@@ -169,15 +202,44 @@ def fit(
     x = torch.as_tensor(2.0 * (dofs[train] - low) / (high - low) - 1.0, dtype=torch.float32)
     y = torch.as_tensor((states[train] - mean) / std, dtype=torch.float32)
     v = torch.as_tensor(valid[train], dtype=torch.float32)
+    # per-component loss weights: "wmae" weighs errors in mm as WMAE does (0.5, 0.5, 1, 1), so the
+    # network spends its capacity where the metric does; "standard" weighs standardised errors equally
+    if config.loss_weights == "wmae":
+        w = np.array([0.5, 0.5, 1.0, 1.0]) * std
+        w = w / w.mean()
+    else:
+        w = np.ones(4)
+    weights = torch.as_tensor(w, dtype=torch.float32)
     net = SurrogateNet(x.shape[1])
     optimiser = torch.optim.Adam(net.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     steps_per_epoch = math.ceil(len(x) / config.batch_size)
     schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, config.lr, total_steps=config.epochs * steps_per_epoch)
     huber = nn.HuberLoss(delta=config.huber_delta, reduction="none")
     bce = nn.BCEWithLogitsLoss()
-    history = []
+
+    def checkpoint_of(state_dict, history, best_epoch) -> dict:
+        return {
+            "format": FORMAT,
+            "state_dict": state_dict,
+            "dof_names": beamline.dof_names,
+            "dof_low": low,
+            "dof_high": high,
+            "state_mean": mean,
+            "state_std": std,
+            "beamline_sha256": beamline.sha256,
+            "beamline_name": beamline.name,
+            "beamline_path": beamline.path,
+            "source": source,
+            "config": asdict(config),
+            "history": list(history),
+            "best_epoch": best_epoch,
+            "heldout": {"dofs": dofs[hold], "states": states[hold], "valid": valid[hold]},
+        }
+
+    history, best, best_state, best_epoch, last_saved = [], np.inf, None, -1, -config.save_every
     progress = tqdm(range(config.epochs), desc="training", unit="epoch", leave=False)
-    for _ in progress:
+    for epoch in progress:
+        net.train()
         permutation = torch.randperm(len(x))
         total = 0.0
         for start in range(0, len(x), config.batch_size):
@@ -185,8 +247,8 @@ def fit(
             position, size, logit = net(x[idx])
             weight = v[idx][:, None]
             denominator = weight.sum().clamp_min(1.0) * 2
-            loss_position = (huber(position, y[idx, :2]) * weight).sum() / denominator
-            loss_size = (huber(size, y[idx, 2:]) * weight).sum() / denominator
+            loss_position = (huber(position, y[idx, :2]) * weight * weights[:2]).sum() / denominator
+            loss_size = (huber(size, y[idx, 2:]) * weight * weights[2:]).sum() / denominator
             loss = loss_position + loss_size + 0.1 * bce(logit, v[idx])
             optimiser.zero_grad()
             loss.backward()
@@ -194,23 +256,19 @@ def fit(
             schedule.step()
             total += loss.item() * len(idx)
         history.append(total / len(x))
-        progress.set_postfix(loss=f"{history[-1]:.2e}")
-    checkpoint = {
-        "format": FORMAT,
-        "state_dict": net.state_dict(),
-        "dof_names": beamline.dof_names,
-        "dof_low": low,
-        "dof_high": high,
-        "state_mean": mean,
-        "state_std": std,
-        "beamline_sha256": beamline.sha256,
-        "beamline_name": beamline.name,
-        "beamline_path": beamline.path,
-        "source": source,
-        "config": asdict(config),
-        "history": history,
-        "heldout": {"dofs": dofs[hold], "states": states[hold], "valid": valid[hold]},
-    }
+        if len(val):
+            candidate = Surrogate(checkpoint_of(net.state_dict(), history, epoch))
+            score = error_report(*candidate.predict(dofs[val]), states[val], valid[val])["wmae_mean"]
+        else:
+            score = -epoch  # no validation part: keep the last epoch
+        if score < best:
+            best, best_epoch = score, epoch
+            best_state = {k: t.detach().clone() for k, t in net.state_dict().items()}
+            if on_best is not None and epoch - last_saved >= config.save_every:
+                on_best(checkpoint_of(best_state, history, best_epoch))
+                last_saved = epoch
+        progress.set_postfix(loss=f"{history[-1]:.2e}", val_wmae=f"{best:.4f}" if len(val) else "-")
+    checkpoint = checkpoint_of(best_state, history, best_epoch)
     model = Surrogate(checkpoint)
     checkpoint["report"] = error_report(*model.predict(dofs[hold]), states[hold], valid[hold])
     return checkpoint
@@ -218,7 +276,12 @@ def fit(
 
 def _print_report(checkpoint: dict, file=None) -> None:
     file = file or sys.stdout
-    report = checkpoint["report"]
+    report = checkpoint.get("report")
+    if not report:  # a checkpoint saved while training: score its held-out set now
+        held = checkpoint["heldout"]
+        predicted = Surrogate(checkpoint).predict(np.asarray(held["dofs"], float))
+        report = error_report(*predicted, np.asarray(held["states"], float), np.asarray(held["valid"], bool))
+        print(f"(saved while training, at epoch {checkpoint.get('interrupted_at_epoch', '?')})", file=file)
     source = checkpoint["source"]
     print(f"surrogate of {checkpoint['beamline_path']} ({checkpoint['beamline_name']}), source: {source}", file=file)
     print(f"held-out samples: {report['samples']} ({report['scored']} with the beam arriving, scored)", file=file)
@@ -231,19 +294,44 @@ def _print_report(checkpoint: dict, file=None) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser (also used by the docs tests to check every documented command)."""
-    parser = argparse.ArgumentParser(prog="python -m optics_twin.surrogate", description=__doc__.split("\n\n")[0])
-    commands = parser.add_subparsers(dest="command", required=True)
+    parser = cli.Parser(prog="python -m optics_twin.surrogate", description=__doc__.split("\n\n")[0])
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=cli.Parser)
     fit_cmd = commands.add_parser("fit", help="fit a surrogate to traced samples or to a dataset")
-    fit_cmd.add_argument("beamline")
-    fit_cmd.add_argument("--out", required=True, help="checkpoint file to write")
-    fit_cmd.add_argument("--samples", type=int, default=50000, help="traced samples (ignored with --data)")
-    fit_cmd.add_argument("--data", help="dataset .npz with params and state, instead of tracing")
-    fit_cmd.add_argument("--convention", choices=["offsets", "absolute"], default="offsets")
-    fit_cmd.add_argument("--save-samples", metavar="FILE.npz", help="also save the traced samples (params, state)")
+    fit_cmd.add_argument("beamline", help="beamline YAML file")
+    fit_cmd.add_argument(
+        "--out", required=True, type=cli.output_file, help="checkpoint file to write (the best so far, as it trains)"
+    )
+    fit_cmd.add_argument("--samples", type=cli.at_least(20), default=50000, help="traced samples (ignored with --data)")
+    fit_cmd.add_argument(
+        "--data", type=cli.existing_file, help="dataset .npz with params and state, instead of tracing"
+    )
+    fit_cmd.add_argument(
+        "--convention",
+        choices=["auto", "offsets", "absolute"],
+        default="auto",
+        help="how the data's params map to DOFs",
+    )
+    fit_cmd.add_argument(
+        "--save-samples", type=cli.output_file, metavar="FILE.npz", help="also save the traced samples (params, state)"
+    )
+    option_types = {
+        "epochs": (cli.positive_int, "training epochs (the best by validation error is kept)"),
+        "batch_size": (cli.positive_int, "samples per gradient step"),
+        "lr": (cli.positive_float, "peak learning rate of the one-cycle schedule"),
+        "weight_decay": (cli.nonnegative_float, "Adam weight decay"),
+        "huber_delta": (cli.positive_float, "Huber loss threshold, in standardised units"),
+        "holdout": (cli.fraction, "fraction held out for the report, never trained on"),
+        "validation": (cli.fraction, "fraction of the rest that picks the epoch kept"),
+        "loss_weights": (str, "wmae: errors weighed in mm as WMAE weighs them; standard: all equally"),
+        "save_every": (cli.positive_int, "epochs between saves of the best network so far"),
+        "seed": (cli.seed, "seed of the split, the sampling and the network"),
+    }
     for field, default in asdict(FitConfig()).items():
-        fit_cmd.add_argument(f"--{field.replace('_', '-')}", type=type(default), default=default)
+        kind, text = option_types[field]
+        choices = ["wmae", "standard"] if field == "loss_weights" else None
+        fit_cmd.add_argument(f"--{field.replace('_', '-')}", type=kind, default=default, choices=choices, help=text)
     report_cmd = commands.add_parser("report", help="held-out error of a checkpoint against its source")
-    report_cmd.add_argument("checkpoint")
+    report_cmd.add_argument("checkpoint", help="surrogate checkpoint (.pt)")
     return parser
 
 
@@ -257,20 +345,29 @@ def main(argv: list[str] | None = None) -> int:
         config = FitConfig(**{f: getattr(args, f) for f in asdict(FitConfig())})
         started = time.perf_counter()
         if args.data:
-            dofs, states, valid = load_dataset(args.data, beamline, args.convention)
-            source = {"kind": "data", "path": str(args.data), "convention": args.convention, "samples": len(dofs)}
+            data = read_dataset(args.data, beamline, args.convention)
+            dofs, states, valid = data.dofs, data.states, data.valid
+            source = {
+                "kind": "data",
+                "path": str(args.data),
+                "sha256": data.sha256,
+                "convention": data.convention,
+                "samples": len(dofs),
+            }
         else:
-            if args.samples < 20:
-                raise BeamlineError(f"--samples {args.samples}: need at least 20")
             dofs, states, valid = trace_samples(beamline, args.samples, config.seed)
             source = {"kind": "raytrace", "samples": args.samples, "seed": config.seed}
             if args.save_samples:
                 np.savez_compressed(args.save_samples, params=dofs, state=states)
         sampled = time.perf_counter()
-        checkpoint = fit(dofs, states, valid, beamline, config, source)
+
+        def save_best(partial: dict) -> None:  # an interrupted fit leaves its best network so far
+            partial["interrupted_at_epoch"] = len(partial["history"])
+            save_checkpoint(args.out, {**partial, "report": {}, "timing_s": {}})
+
+        checkpoint = fit(dofs, states, valid, beamline, config, source, on_best=save_best)
         checkpoint["timing_s"] = {"samples": sampled - started, "training": time.perf_counter() - sampled}
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        torch.save(checkpoint, args.out)
+        save_checkpoint(args.out, checkpoint)
     except BeamlineError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

@@ -1,0 +1,192 @@
+"""How well each model of a beamline predicts measured samples it never saw, and how many it needs.
+
+    python benchmarks/calibration_report.py beamlines/system1.yaml ../shared/reference/system1_zemax.npz \
+        --out results/calibration/system1
+    python benchmarks/calibration_report.py beamlines/system2.yaml ../shared/reference/system2_zemax.npz \
+        --out results/calibration/system2 --sizes 50 200 1000 all
+
+On the held-out split that ``python -m optics_twin.calibrate`` uses by default (10 %, seed 0), for
+each number of training samples (the first N of the seeded training order): the drawing (nominal
+twin), the twin calibrated on those N samples, a linear least-squares fit per state component, and
+the paper's MLP architecture fitted to the same N samples (``optics_twin.surrogate.fit``). Prints and
+writes ``table.md``/``table.csv`` (MAE per component, mean WMAE, fractions within 0.01/0.05/0.1 mm,
+beam-arrival agreement), ``data_efficiency.png`` (held-out WMAE against N) and ``command.txt``. Also
+estimates an upper bound of the data's own noise from nearest-neighbour pairs (the part of their state
+difference a linear model does not explain). Lengths mm.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+import optics_twin
+from optics_twin.calibrate import FitSettings, calibrate, predict
+from optics_twin.calibrate.data import split
+from optics_twin.calibrate.errors import error_summary
+from optics_twin.reference import read_dataset
+from optics_twin.surrogate import FitConfig, Surrogate
+from optics_twin.surrogate import fit as fit_mlp
+
+
+def linear_fit(dofs, states, valid):
+    """A least-squares plane per state component on the samples with a spot; predicts every row valid."""
+    x = np.column_stack([np.ones(valid.sum()), dofs[valid]])
+    coef, *_ = np.linalg.lstsq(x, states[valid], rcond=None)
+    return lambda d: (np.column_stack([np.ones(len(d)), d]) @ coef, np.ones(len(d), bool))
+
+
+def mlp_fit(beamline, dofs, states, valid, seed):
+    """The paper's MLP fitted to these samples only (its own 10 % of them picks the epoch to keep)."""
+    config = FitConfig(holdout=0.0, seed=seed)
+    checkpoint = fit_mlp(dofs, states, valid, beamline, config, {"kind": "benchmark"})
+    model = Surrogate(checkpoint)
+    return model.predict
+
+
+def noise_floor(dofs, states, valid, low, high) -> np.ndarray:
+    """Upper bound of the per-component noise (mm): mean |(y_i - y_j) - L (x_i - x_j)| / sqrt(2) over
+    nearest-neighbour pairs, L the global linear fit; curvature between neighbours also counts, so the
+    real noise is at most this."""
+    from scipy.spatial import cKDTree
+
+    x, y = (dofs[valid] - low) / (high - low), states[valid]
+    coef, *_ = np.linalg.lstsq(np.column_stack([np.ones(len(x)), dofs[valid]]), y, rcond=None)
+    _, neighbour = cKDTree(x).query(x, k=2)
+    j = neighbour[:, 1]
+    residual = (y - y[j]) - (dofs[valid] - dofs[valid][j]) @ coef[1:]
+    return np.abs(residual).mean(0) / np.sqrt(2.0)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("beamline")
+    parser.add_argument("data")
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--sizes", nargs="+", default=["25", "50", "100", "200", "500", "1000", "all"])
+    parser.add_argument("--holdout", type=float, default=0.1)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--restarts", type=int, default=FitSettings.restarts)
+    args = parser.parse_args(argv)
+    os.environ.setdefault("TQDM_DISABLE", "1")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    beamline = optics_twin.load(args.beamline)
+    data = read_dataset(args.data, beamline)
+    train, held = split(len(data.dofs), args.holdout, args.seed)
+    sizes = [len(train) if s == "all" else min(int(s), len(train)) for s in args.sizes]
+    rows, started = [], time.perf_counter()
+
+    def score(method, n, predicted, seconds):
+        summary = error_summary(*predicted, data.states[held], data.valid[held])
+        rows.append({"method": method, "samples": n, "seconds": round(seconds, 1), **flatten(summary)})
+        print(f"{method:>16} N={n:5d}: held-out mean WMAE {summary['wmae_mean']:.4f} mm ({seconds:.0f} s)", flush=True)
+
+    score("drawing", 0, predict(beamline, data.dofs[held]), 0.0)
+    for n in sizes:
+        rows_n = train[:n]
+        d, s, v = data.dofs[rows_n], data.states[rows_n], data.valid[rows_n]
+        t = time.perf_counter()
+        score("linear", n, linear_fit(d, s, v)(data.dofs[held]), time.perf_counter() - t)
+        t = time.perf_counter()
+        torch.manual_seed(args.seed)
+        score("MLP (paper)", n, mlp_fit(beamline, d, s, v, args.seed)(data.dofs[held]), time.perf_counter() - t)
+        t = time.perf_counter()
+        result = calibrate(
+            beamline,
+            data,
+            holdout=args.holdout,
+            max_samples=n,
+            seed=args.seed,
+            settings=FitSettings(seed=args.seed, restarts=args.restarts),
+            show_progress=False,
+        )
+        score("calibrated twin", n, predict(result.beamline, data.dofs[held]), time.perf_counter() - t)
+    floor = noise_floor(data.dofs, data.states, data.valid, *beamline.dof_bounds)
+    write(out, rows, floor, args, time.perf_counter() - started, len(held))
+    return 0
+
+
+def flatten(summary: dict) -> dict:
+    flat = {"wmae_mean": summary["wmae_mean"], "wmae_median": summary["wmae_median"]}
+    flat.update({f"mae_{k}": v for k, v in summary["mae"].items()})
+    flat.update({f"within_{k}": v for k, v in summary["within"].items()})
+    flat["beam_arrival_agreement"] = summary["beam_arrival_agreement"]
+    return flat
+
+
+def write(out: Path, rows: list[dict], floor: np.ndarray, args, seconds: float, n_held: int) -> None:
+    with open(out / "table.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    largest = max(r["samples"] for r in rows)
+    lines = [
+        f"### {Path(args.beamline).stem}: held-out errors ({n_held} samples never fitted), "
+        f"trained on all {largest} training samples",
+        "",
+        "| model | mean WMAE | MAE cx | MAE cy | MAE a | MAE b | <= 0.01 | <= 0.05 | <= 0.1 | beam arrival agrees |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        if r["samples"] in (0, largest):
+            lines.append(
+                f"| {r['method']} | **{r['wmae_mean']:.4f}** | {r['mae_cx']:.4f} | {r['mae_cy']:.4f} | "
+                f"{r['mae_a']:.4f} | {r['mae_b']:.4f} | {100 * r['within_0.01']:.1f} % | "
+                f"{100 * r['within_0.05']:.1f} % | {100 * r['within_0.1']:.1f} % | "
+                f"{100 * r['beam_arrival_agreement']:.1f} % |"
+            )
+    lines += [
+        "",
+        "held-out mean WMAE (mm) against the number of training samples:",
+        "",
+        "| model | " + " | ".join(str(n) for n in sorted({r["samples"] for r in rows if r["samples"]})) + " |",
+        "|---|" + "---|" * len({r["samples"] for r in rows if r["samples"]}),
+    ]
+    for method in ("calibrated twin", "linear", "MLP (paper)"):
+        cells = [f"{r['wmae_mean']:.4f}" for r in sorted(rows, key=lambda r: r["samples"]) if r["method"] == method]
+        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    wmae_floor = 0.5 * floor[0] + 0.5 * floor[1] + floor[2] + floor[3]
+    lines += [
+        "",
+        f"Noise floor of the data (upper bound, nearest-neighbour pairs): cx {floor[0]:.4f}, cy {floor[1]:.4f}, "
+        f"a {floor[2]:.4f}, b {floor[3]:.4f} mm, i.e. a WMAE of at most {wmae_floor:.4f} mm.",
+    ]
+    (out / "table.md").write_text("\n".join(lines) + "\n")
+    plot(out / "data_efficiency.png", rows, Path(args.beamline).stem, wmae_floor)
+    command = "python benchmarks/calibration_report.py " + " ".join(sys.argv[1:])
+    (out / "command.txt").write_text(f"{command}\n# {seconds:.0f} s on this machine\n")
+    print((out / "table.md").read_text())
+
+
+def plot(path: Path, rows: list[dict], name: str, floor: float) -> None:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.5, 4))
+    ax = fig.subplots()
+    for method, style in (("calibrated twin", "o-"), ("linear", "s--"), ("MLP (paper)", "^:")):
+        points = sorted((r["samples"], r["wmae_mean"]) for r in rows if r["method"] == method)
+        ax.plot(*zip(*points, strict=True), style, label=method)
+    drawing = next(r["wmae_mean"] for r in rows if r["method"] == "drawing")
+    ax.axhline(drawing, color="0.4", lw=1, label=f"drawing (uncalibrated): {drawing:.3f}")
+    ax.axhline(floor, color="0.7", lw=1, ls="--", label=f"noise floor, upper bound: {floor:.3f}")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("training samples")
+    ax.set_ylabel("held-out mean WMAE (mm)")
+    ax.set_title(f"{name}: prediction of samples never fitted")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,189 @@
+"""Calibrate the twin to measurements: fit the beamline's real geometry through the differentiable tracer.
+
+    python -m optics_twin.calibrate beamlines/system1.yaml --data ../shared/reference/system1_zemax.npz \\
+        --out beamlines/system1_calibrated.yaml
+    python -m optics_twin.calibrate report beamlines/system1_calibrated.yaml \\
+        --data ../shared/reference/system1_zemax.npz
+
+A drawing is not the as-built beamline: poses are off, radii are off, the source points elsewhere,
+and motors do not move the optics exactly along the axes they are named after. Calibration takes a
+few hundred measured (motor settings, spot state) samples and fits those numbers (see
+:mod:`optics_twin.calibrate.model` for what is fitted, :mod:`optics_twin.calibrate.fit` for how),
+then writes an ordinary beamline file with the fitted numbers in it and a ``calibration`` block that
+says what was done and how well the result predicts samples it never saw.
+
+Units: lengths mm, angles degrees, as everywhere in the beamline files.
+"""
+
+from __future__ import annotations
+
+import datetime
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from optics_twin.beamline import Beamline, load
+from optics_twin.calibrate.data import split
+from optics_twin.calibrate.errors import error_summary, format_summary
+from optics_twin.calibrate.fit import FitResult, FitSettings, fit_model
+from optics_twin.calibrate.model import GROUPS, CalibrationModel, PriorWidths
+from optics_twin.calibrate.writer import write_beamline
+from optics_twin.reference import Dataset, nominal_dof_values, read_dataset
+from optics_twin.schema import parse_beamline
+
+__all__ = ["CalibrationModel", "FitSettings", "GROUPS", "PriorWidths", "calibrate", "predict", "read_dataset"]
+
+
+@dataclass
+class Calibration:
+    """What :func:`calibrate` returns: the fitted model and numbers, the new beamline, and its report."""
+
+    model: CalibrationModel
+    fit: FitResult
+    raw: dict  # the calibrated beamline as YAML-ready data
+    beamline: Beamline  # ... built, as it will trace from the file
+    report: dict
+    train: np.ndarray
+    held_out: np.ndarray
+
+
+def predict(beamline: Beamline, dofs: np.ndarray, n_rays: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """States and beam-arrived flags of a beamline for DOF offsets (mm, degrees), without gradients."""
+    with torch.no_grad():
+        return beamline.state(np.asarray(dofs, float), n_rays=n_rays)
+
+
+def calibrate(
+    beamline: Beamline,
+    data: Dataset,
+    *,
+    groups: tuple[str, ...] = GROUPS,
+    holdout: float = 0.1,
+    max_samples: int | None = None,
+    seed: int = 0,
+    n_rays: int | None = 512,
+    settings: FitSettings | None = None,
+    widths: PriorWidths | None = None,
+    show_progress: bool = True,
+    command: str = "",
+) -> Calibration:
+    """Fit ``beamline`` to ``data``; score the result on the held-out samples (the file's own ray count)."""
+    settings = settings or FitSettings(seed=seed)
+    train, held = split(len(data.dofs), holdout, seed, max_samples)
+    fit_rows = train[data.valid[train]]
+    model = CalibrationModel(
+        beamline, groups, widths or PriorWidths(), n_rays=min(n_rays or beamline.n_rays, beamline.n_rays)
+    )
+    result = fit_model(model, data.dofs[fit_rows], data.states[fit_rows], settings, show_progress)
+    raw = model.to_spec_dict(result.theta)
+    calibrated = Beamline(parse_beamline(raw, "<calibrated>"), "<calibrated>")
+    report = {
+        "train": error_summary(*predict(calibrated, data.dofs[train]), data.states[train], data.valid[train]),
+        "held_out": (
+            error_summary(*predict(calibrated, data.dofs[held]), data.states[held], data.valid[held])
+            if len(held)
+            else None
+        ),
+        "drawing_held_out": (
+            error_summary(*predict(beamline, data.dofs[held]), data.states[held], data.valid[held])
+            if len(held)
+            else None
+        ),
+    }
+    physical = model.physical(result.theta)
+    not_determined = [p.name for p, s in zip(model.parameters, result.posterior_std, strict=True) if s > 0.5]
+    raw["calibration"] = {
+        "from": {"file": beamline.path, "physics_sha256": beamline.sha256},
+        "data": {"file": data.path, "sha256": data.sha256, "convention": data.convention},
+        "split": {
+            "holdout": holdout,
+            "seed": seed,
+            "max_samples": max_samples,
+            "train_samples": int(len(train)),
+            "fitted_samples": int(len(fit_rows)),
+            "held_out_samples": int(len(held)),
+        },
+        "fitted": {"groups": list(groups), "parameters": model.size, "rays": model.n_rays},
+        "settings": asdict(settings),
+        "prior_widths": asdict(model.widths),
+        "held_out": _rounded(report["held_out"]),
+        "drawing_held_out": _rounded(report["drawing_held_out"]),
+        "train": _rounded(report["train"]),
+        "not_determined_by_data": not_determined,
+        "largest_changes": {
+            name: {"drawing": round(d, 6), "fitted": round(f, 6), "unit": u}
+            for name, (d, f, u) in sorted(
+                physical.items(),
+                key=lambda kv: -abs(result.theta[model.names.index(kv[0])]),
+            )[:12]
+        },
+        "date": datetime.date.today().isoformat(),
+        "command": command,
+    }
+    if data.convention == "absolute":  # motors keep reading what they read at the drawing's nominal
+        raw["calibration"]["motor_zero"] = dict(
+            zip(beamline.dof_names, map(float, nominal_dof_values(beamline)), strict=True)
+        )
+    calibrated = Beamline(parse_beamline(raw, "<calibrated>"), "<calibrated>")
+    return Calibration(model, result, raw, calibrated, report, train, held)
+
+
+def _rounded(summary: dict | None):
+    if summary is None:
+        return None
+
+    def r(v):
+        if isinstance(v, dict):
+            return {k: r(x) for k, x in v.items()}
+        return round(v, 6) if isinstance(v, float) else v
+
+    return r(summary)
+
+
+def header(calibration: Calibration) -> str:
+    c = calibration.raw["calibration"]
+    held = calibration.report["held_out"]
+    lines = [
+        f"{calibration.raw['name']}: calibrated by optics_twin.calibrate on {c['date']}",
+        f"from {c['from']['file']} (physics sha256 {c['from']['physics_sha256'][:12]})",
+        f"to {c['data']['file']} (sha256 {c['data']['sha256'][:12]}, {c['data']['convention']} params),",
+        f"{c['split']['fitted_samples']} samples fitted; fitted: {', '.join(c['fitted']['groups'])} "
+        f"({c['fitted']['parameters']} numbers).",
+    ]
+    if held:
+        lines.append(
+            f"Held-out ({held['scored']} samples): mean WMAE {held['wmae_mean']:.4f} mm; the drawing: "
+            f"{calibration.report['drawing_held_out']['wmae_mean']:.4f} mm."
+        )
+    lines.append("Units: lengths mm, angles degrees. See docs/calibration.md; the 'calibration' block is provenance.")
+    return "\n".join(lines)
+
+
+def save(calibration: Calibration, path: str | Path) -> None:
+    """Write the calibrated beamline file (validated: it must read back as a beamline)."""
+    write_beamline(path, calibration.raw, header(calibration))
+
+
+def describe(calibration: Calibration) -> str:
+    """A printed report: errors before and after, what changed most, what the data does not determine."""
+    lines = []
+    report = calibration.report
+    if report["held_out"]:
+        lines.append(format_summary("drawing, held out   ", report["drawing_held_out"]))
+        lines.append(format_summary("calibrated, held out", report["held_out"]))
+    lines.append(format_summary("calibrated, training", report["train"]))
+    c = calibration.raw["calibration"]
+    lines.append("largest changes (drawing -> fitted):")
+    for name, change in c["largest_changes"].items():
+        lines.append(f"  {name:32s} {change['drawing']:+12.5f} -> {change['fitted']:+12.5f} {change['unit']}")
+    nd = c["not_determined_by_data"]
+    lines.append(
+        f"{len(nd)} of {calibration.model.size} numbers are not determined by the data (posterior width > half the "
+        f"prior's; they stay near the drawing): {', '.join(nd[:20])}{' ...' if len(nd) > 20 else ''}"
+    )
+    return "\n".join(lines)
+
+
+__all__ += ["Calibration", "describe", "header", "load", "save"]

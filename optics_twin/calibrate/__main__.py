@@ -1,0 +1,139 @@
+"""Command line: ``python -m optics_twin.calibrate BEAMLINE --data FILE.npz --out CALIBRATED.yaml`` and
+``python -m optics_twin.calibrate report BEAMLINE --data FILE.npz``. Exit status 2 on bad input."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from optics_twin.beamline import load
+from optics_twin.calibrate import GROUPS, FitSettings, calibrate, describe, predict, read_dataset, save
+from optics_twin.calibrate.data import split
+from optics_twin.calibrate.errors import error_summary, format_summary
+from optics_twin.schema import BeamlineError
+
+
+def _groups(text: str) -> tuple[str, ...]:
+    groups = tuple(g.strip() for g in text.split(",") if g.strip())
+    unknown = [g for g in groups if g not in GROUPS]
+    if unknown or not groups:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a comma-separated subset of {','.join(GROUPS)}")
+    return groups
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line parser (also used by the docs tests to check every documented command)."""
+    parser = argparse.ArgumentParser(
+        prog="python -m optics_twin.calibrate",
+        description="Calibrate a beamline to measured (DOF, state) samples, or report a beamline's error on them.",
+        epilog="report mode: python -m optics_twin.calibrate report BEAMLINE --data FILE.npz [--split held-out|all]",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    parser.add_argument(
+        "beamline",
+        nargs="+",
+        metavar="[report] BEAMLINE",
+        help="beamline YAML to calibrate (or 'report' and one to score)",
+    )
+    parser.add_argument("--data", required=True, help="dataset .npz with params (n, D) and state (n, 4)")
+    parser.add_argument(
+        "--convention", choices=["auto", "offsets", "absolute"], default="auto", help="how params map onto the DOFs"
+    )
+    parser.add_argument("--out", help="calibrated beamline YAML to write (fit mode; required there)")
+    parser.add_argument("--holdout", type=float, default=0.1, help="fraction of samples held out and never fitted")
+    parser.add_argument("--max-samples", type=int, default=None, help="fit on at most this many training samples")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the split and of the random starts")
+    parser.add_argument(
+        "--fit", type=_groups, default=GROUPS, metavar="GROUPS", help=f"parameter groups to fit: {','.join(GROUPS)}"
+    )
+    parser.add_argument(
+        "--rays", type=int, default=512, help="rays per configuration while fitting (scoring uses the file's)"
+    )
+    parser.add_argument(
+        "--iterations", type=int, default=FitSettings.iterations, help="solver iterations of the final fit"
+    )
+    parser.add_argument("--restarts", type=int, default=FitSettings.restarts, help="random starts besides the drawing")
+    parser.add_argument(
+        "--split", choices=["held-out", "all"], default="held-out", help="report mode: which samples to score"
+    )
+    parser.add_argument("--json", metavar="FILE", help="also write the report as JSON")
+    return parser
+
+
+def _check(args) -> None:
+    if args.rays < 16:
+        raise BeamlineError(f"--rays {args.rays}: need at least 16")
+    if args.iterations < 1 or args.restarts < 0:
+        raise BeamlineError("--iterations must be >= 1 and --restarts >= 0")
+    for path in [args.out, args.json]:
+        if path and not Path(path).resolve().parent.is_dir():
+            raise BeamlineError(f"{path}: its folder does not exist")
+
+
+def _report(args, target: str) -> int:
+    beamline = load(target)
+    data = read_dataset(args.data, beamline, args.convention)
+    rows = slice(None)
+    note = "all samples"
+    c = beamline.spec.calibration or {}
+    if args.split == "held-out" and c.get("data", {}).get("sha256") == data.sha256:
+        s = c["split"]
+        _, held = split(len(data.dofs), s["holdout"], s["seed"], s.get("max_samples"))
+        rows, note = held, f"the {len(held)} samples its calibration held out"
+    elif args.split == "held-out":
+        note = "all samples (this file was not calibrated on this dataset, so none of them were fitted)"
+    summary = error_summary(*predict(beamline, data.dofs[rows]), data.states[rows], data.valid[rows])
+    print(f"{target} on {args.data} ({data.convention} params), {note}:")
+    print(format_summary("  error", summary))
+    if args.json:
+        Path(args.json).write_text(json.dumps(summary, indent=2))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    args = build_parser().parse_args(argv)
+    try:
+        _check(args)
+        if args.beamline[0] == "report":
+            if len(args.beamline) != 2:
+                raise BeamlineError(
+                    "report mode takes one beamline: python -m optics_twin.calibrate report BEAMLINE --data FILE"
+                )
+            return _report(args, args.beamline[1])
+        if len(args.beamline) != 1:
+            raise BeamlineError(f"expected one beamline file, got {' '.join(args.beamline)}")
+        if not args.out:
+            raise BeamlineError("--out CALIBRATED.yaml is required to calibrate")
+        beamline = load(args.beamline[0])
+        data = read_dataset(args.data, beamline, args.convention)
+        started = time.perf_counter()
+        settings = FitSettings(seed=args.seed, iterations=args.iterations, restarts=args.restarts)
+        result = calibrate(
+            beamline,
+            data,
+            groups=args.fit,
+            holdout=args.holdout,
+            max_samples=args.max_samples,
+            seed=args.seed,
+            n_rays=args.rays,
+            settings=settings,
+            command="python -m optics_twin.calibrate " + " ".join(argv),
+        )
+        result.raw["calibration"]["seconds"] = round(time.perf_counter() - started, 1)
+        save(result, args.out)
+    except BeamlineError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    print(describe(result))
+    print(f"calibrated in {result.raw['calibration']['seconds']:.0f} s; wrote {args.out}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(result.report, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
