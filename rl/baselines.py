@@ -1,4 +1,5 @@
-"""Black-box optimisers as alignment baselines: DE, GA, PSO (scikit-opt) and Bayesian optimisation.
+"""Black-box optimisers as alignment baselines: the paper's DE, GA, PSO (scikit-opt) and Bayesian
+optimisation, and what practitioners reach for today: Nelder-Mead, CMA-ES and trust-region BO.
 
 Each minimises WMAE(state(dofs), target) over the adjustable DOFs inside their ranges, one optimiser
 per (initial configuration, target) pair, starting from the pair's initial configuration. All pairs
@@ -22,7 +23,14 @@ the initial configuration that every method (and the agent) starts from:
   first. The acquisition is maximised over 1000 random points and 1 L-BFGS-B start (the package's
   default is 10000 and 10, about 10x slower).
 
-A lost beam scores the environment's penalty as its WMAE (the sensor's width + height, mm).
+* NM (scipy's Nelder-Mead): 1 to D + 2 per iteration as the simplex moves (counted exactly).
+* CMA-ES (``cma``, population 4 + 3 ln D): one generation per iteration.
+* TuRBO (Xopt's expected-improvement generator with its trust-region controller): 1 per query.
+
+NM, CMA-ES and TuRBO start from the initial configuration with a local search region (a simplex, a
+step size, a trust region and travel limit), as an operator would run them, not from a random
+global design. A lost beam scores the environment's penalty as its WMAE (the sensor's width +
+height, mm).
 """
 
 from __future__ import annotations
@@ -33,7 +41,8 @@ import numpy as np
 
 from rl.env import AlignmentTask, wmae
 
-METHODS = ("DE", "GA", "PSO", "BO")
+METHODS = ("DE", "GA", "PSO", "BO", "NM", "CMA-ES", "TuRBO")
+PAPER_METHODS = ("DE", "GA", "PSO", "BO")
 
 
 @dataclass
@@ -47,6 +56,11 @@ class BaselineSettings:
     bo_kappa: float = 2.576
     bo_random_points: int = 1000
     bo_lbfgs_starts: int = 1
+    nm_simplex: float = 0.25  # initial simplex edge, in half-ranges of each DOF
+    cma_sigma: float = 0.25  # initial step size, in half-ranges
+    cma_population: int | None = None  # default 4 + 3 ln(D)
+    turbo_length: float = 0.25  # initial trust-region edge, in full ranges
+    turbo_travel: float = 0.25  # largest move per query, in full ranges (a beamline's travel limit)
 
 
 @dataclass
@@ -65,9 +79,14 @@ class Measurements:
         self.task, self.targets = task, targets
         self.penalty = -task.lost_penalty
 
+    def single(self, pair: int, dofs: np.ndarray) -> float:
+        """WMAE of one candidate (D,) of one pair: one beam measurement."""
+        states, valid = self.task.measure(np.asarray(dofs, float)[None])
+        return float(np.where(valid, wmae(states, self.targets[pair][None], self.task.beta), self.penalty)[0])
+
     def __call__(self, candidates: list[np.ndarray]) -> list[np.ndarray]:
         sizes = [len(c) for c in candidates]
-        states, valid = self.task.backend.state(np.concatenate(candidates))
+        states, valid = self.task.measure(np.concatenate(candidates))
         owners = np.repeat(np.arange(len(candidates)), sizes)
         scores = np.where(valid, wmae(states, self.targets[owners], self.task.beta), self.penalty)
         return np.split(scores, np.cumsum(sizes)[:-1])
@@ -250,7 +269,143 @@ def run_bo(
     return SearchTrace("BO", best, 1 + np.arange(iterations + 1))
 
 
-RUNNERS = {"DE": run_de, "GA": run_ga, "PSO": run_pso, "BO": run_bo}
+def _scaled(task: AlignmentTask):
+    """DOFs scaled to [-1, 1] over their ranges, and back: what NM, CMA-ES and TuRBO search in."""
+    centre, half = 0.5 * (task.high + task.low), 0.5 * (task.high - task.low)
+    return (lambda q: (q - centre) / half), (lambda u: centre + half * np.clip(u, -1.0, 1.0))
+
+
+def run_nm(task: AlignmentTask, dofs0, targets, iterations: int, settings: BaselineSettings, seed: int = 0):
+    """Nelder-Mead (scipy), one per pair, from the initial configuration with a simplex of
+    ``nm_simplex`` half-ranges. An iteration is one scipy iteration (a reflection, and an expansion,
+    contraction or shrink as it decides: 1 to D + 2 measurements), counted exactly per pair."""
+    from scipy.optimize import minimize
+
+    to_unit, from_unit = _scaled(task)
+    measure = Measurements(task, targets)
+    n, d = dofs0.shape
+    best = np.empty((n, iterations + 1))
+    counts = np.zeros((n, iterations + 1))
+    best[:, 0], counts[:, 0] = _initial_scores(task, dofs0, targets), 1
+    for i in range(n):
+        state = {"evaluations": 0, "best": best[i, 0], "k": 0}
+
+        def f(u, i=i, state=state):
+            state["evaluations"] += 1
+            value = float(measure.single(i, from_unit(u)))
+            state["best"] = min(state["best"], value)
+            return value
+
+        def after_iteration(_, state=state, i=i):
+            state["k"] += 1
+            if state["k"] <= iterations:
+                best[i, state["k"]], counts[i, state["k"]] = state["best"], 1 + state["evaluations"]
+
+        u0 = to_unit(dofs0[i])
+        simplex = np.vstack([u0, u0 + settings.nm_simplex * np.eye(d)])
+        minimize(
+            f,
+            u0,
+            method="Nelder-Mead",
+            callback=after_iteration,
+            bounds=[(-1.0, 1.0)] * d,
+            options={"maxiter": iterations, "initial_simplex": simplex, "xatol": 1e-9, "fatol": 1e-12},
+        )
+        for k in range(state["k"] + 1, iterations + 1):  # it stopped early: nothing more was measured
+            best[i, k], counts[i, k] = best[i, k - 1], counts[i, k - 1]
+    return SearchTrace("NM", best, counts.mean(axis=0))
+
+
+def run_cma(task: AlignmentTask, dofs0, targets, iterations: int, settings: BaselineSettings, seed: int = 0):
+    """CMA-ES (the ``cma`` package), one per pair, from the initial configuration with step
+    ``cma_sigma`` half-ranges; an iteration is one generation, all pairs measured as one batch."""
+    import cma
+
+    to_unit, from_unit = _scaled(task)
+    measure = Measurements(task, targets)
+    n, d = dofs0.shape
+    options = {"bounds": [[-1.0] * d, [1.0] * d], "verbose": -9, "seed": seed + 1}
+    if settings.cma_population:
+        options["popsize"] = settings.cma_population
+    strategies = [
+        cma.CMAEvolutionStrategy(to_unit(x0), settings.cma_sigma, {**options, "seed": seed * 1000 + i + 1})
+        for i, x0 in enumerate(dofs0)
+    ]
+    best = np.empty((n, iterations + 1))
+    best[:, 0] = _initial_scores(task, dofs0, targets)
+    population = strategies[0].popsize
+    for k in range(1, iterations + 1):
+        asked = [np.array(es.ask()) for es in strategies]
+        values = measure([from_unit(u) for u in asked])
+        for i, es in enumerate(strategies):
+            es.tell(list(asked[i]), list(values[i]))
+            best[i, k] = min(best[i, k - 1], values[i].min())
+    return SearchTrace("CMA-ES", best, 1 + population * np.arange(iterations + 1))
+
+
+def run_turbo(task: AlignmentTask, dofs0, targets, iterations: int, settings: BaselineSettings, seed: int = 0):
+    """Trust-region Bayesian optimisation as facilities run it: Xopt's expected-improvement generator
+    with its TuRBO controller (BoTorch underneath), started from the initial configuration, one query
+    (one measurement) per iteration, each move limited to ``turbo_travel`` of the ranges."""
+
+    import torch
+
+    default_dtype = torch.get_default_dtype()
+    try:  # importing Xopt's generators sets torch's default dtype to float64 for the whole process
+        from xopt import VOCS
+        from xopt.generators.bayesian import ExpectedImprovementGenerator
+    finally:
+        torch.set_default_dtype(default_dtype)
+    torch.set_default_dtype(torch.float64)  # what its models expect while they run; restored below
+    try:
+        return _run_turbo(task, dofs0, targets, iterations, settings, seed, VOCS, ExpectedImprovementGenerator)
+    finally:
+        torch.set_default_dtype(default_dtype)
+
+
+def _run_turbo(task, dofs0, targets, iterations, settings, seed, VOCS, ExpectedImprovementGenerator):
+    import warnings
+
+    import pandas as pd
+    import torch
+
+    measure = Measurements(task, targets)
+    n, d = dofs0.shape
+    names = [f"d{j:02d}" for j in range(d)]
+    vocs = VOCS(
+        variables={name: [float(lo), float(hi)] for name, lo, hi in zip(names, task.low, task.high, strict=True)},
+        objectives={"wmae": "MINIMIZE"},
+    )
+    best = np.empty((n, iterations + 1))
+    best[:, 0] = _initial_scores(task, dofs0, targets)
+    for i in range(n):
+        torch.manual_seed(seed * 100003 + i)
+        generator = ExpectedImprovementGenerator(
+            vocs=vocs, turbo_controller="optimize", max_travel_distances=[settings.turbo_travel] * d
+        )
+        generator.turbo_controller.length = settings.turbo_length
+        generator.numerical_optimizer.n_restarts = 2
+        generator.add_data(pd.DataFrame([{**dict(zip(names, dofs0[i], strict=True)), "wmae": best[i, 0]}]))
+        for k in range(1, iterations + 1):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                candidate = generator.generate(1)[0]
+            x = np.array([candidate[name] for name in names])
+            value = float(measure.single(i, x))
+            generator.add_data(pd.DataFrame([{**{name: candidate[name] for name in names}, "wmae": value}]))
+            best[i, k] = min(best[i, k - 1], value)
+    return SearchTrace("TuRBO", best, 1 + np.arange(iterations + 1))
+
+
+RUNNERS = {
+    "DE": run_de,
+    "GA": run_ga,
+    "PSO": run_pso,
+    "BO": run_bo,
+    "NM": run_nm,
+    "CMA-ES": run_cma,
+    "TuRBO": run_turbo,
+}
 
 
 def run_method(

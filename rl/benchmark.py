@@ -20,7 +20,6 @@ and ``command.txt``.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import sys
 import time
@@ -30,22 +29,43 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from optics_twin import cli
 from optics_twin.backends import make_backend
+from optics_twin.beamline import load
 from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.schema import BeamlineError
 from rl.baselines import METHODS, BaselineSettings, coverage_and_avg_k, run_method
 from rl.checkpoints import load_agent
 from rl.env import AlignmentTask
-from rl.evaluate import evaluation_pairs, run_episodes
+from rl.evaluate import environment_label, evaluation_pairs, run_episodes
 
 EPSILONS = (0.05, 0.1)
 MAX_KS = (10, 20, 50)
 AGENT_LABELS = {"attention": "Ours (action attention)", "no-attention": "w/o att", "ddpg": "DDPG"}
+PAPER_NAMES = {"Ours (action attention)": "OURS"}
 
 
-def environment_label(backend: str, surrogate: str | None) -> str:
-    """Which environment a run used: ``raytrace`` or the surrogate checkpoint's file stem."""
-    return Path(surrogate).stem if backend == "surrogate" and surrogate else backend
+def paper_name(row: str) -> str:
+    """The paper's name for a row (its Table 1 calls the attention agent OURS), without our annotations."""
+    base = row.split(" [")[0].split(" (")[0] if not row.startswith("Ours") else "Ours (action attention)"
+    return PAPER_NAMES.get(base, base)
+
+
+def agent_row_labels(checkpoints: list[str], environment: str) -> dict[str, str]:
+    """One table row per checkpoint: the agent's kind (and what it trained on, if not this environment),
+    with the file's name added wherever two checkpoints would otherwise share a label."""
+    labels = {}
+    for checkpoint in checkpoints:
+        saved = load_agent(checkpoint)[1]
+        label = AGENT_LABELS.get(saved["agent_kind"], saved["agent_kind"])
+        trained_on = environment_label(saved["config"]["backend"], saved["config"].get("surrogate"))
+        if trained_on != environment:
+            label += f" [trained on {trained_on}]"
+        labels[checkpoint] = label
+    counts = {}
+    for label in labels.values():
+        counts[label] = counts.get(label, 0) + 1
+    return {c: (f"{lab} ({Path(c).stem})" if counts[lab] > 1 else lab) for c, lab in labels.items()}
 
 
 def agent_curves(checkpoint: str, task: AlignmentTask, pairs, max_k: int, environment: str):
@@ -62,16 +82,19 @@ def agent_curves(checkpoint: str, task: AlignmentTask, pairs, max_k: int, enviro
     return label, best, 1 + np.arange(max_k + 1)
 
 
-def summarise(curves: dict, max_ks=MAX_KS, epsilons=EPSILONS) -> list[dict]:
+def summarise(curves: dict, max_ks=MAX_KS, epsilons=EPSILONS, seconds_per_episode: dict | None = None) -> list[dict]:
     """Rows of the table from ``{method: [(best_wmae, measurements), ...per seed]}``."""
     rows = []
+    seconds_per_episode = seconds_per_episode or {}
     for method, runs in curves.items():
         for epsilon in epsilons:
             for max_k in max_ks:
-                per_seed = []
+                per_seed, spent, successes = [], 0.0, 0
                 for best, measurements in runs:
                     coverage, avg_k, first = coverage_and_avg_k(best, epsilon, max_k)
                     per_seed.append((coverage, avg_k, measurements[first].mean()))
+                    spent += measurements[first].sum()
+                    successes += int(round(coverage * len(best)))
                 values = np.array(per_seed)
                 rows.append(
                     {
@@ -83,6 +106,9 @@ def summarise(curves: dict, max_ks=MAX_KS, epsilons=EPSILONS) -> list[dict]:
                         "avg_k": values[:, 1].mean(),
                         "avg_k_std": values[:, 1].std(),
                         "avg_measurements": values[:, 2].mean(),
+                        "measurements_per_success": spent / successes if successes else float("inf"),
+                        "seconds_per_episode": seconds_per_episode.get(method, float("nan")),
+                        "pairs": int(np.mean([len(best) for best, _ in runs])),
                         "seeds": len(runs),
                     }
                 )
@@ -106,7 +132,8 @@ def read_paper_figures(path: Path | None, system: str) -> dict:
 
 def markdown_table(rows: list[dict], paper: dict, title: str) -> str:
     """Methods as rows; for each epsilon and max(k) a 'coverage / avg(k)' cell, ours then the paper's."""
-    columns = [(e, k) for e in EPSILONS for k in MAX_KS]
+    max_ks = sorted({r["max_k"] for r in rows})
+    columns = [(e, k) for e in EPSILONS for k in max_ks]
     header = "| method | " + " | ".join(f"eps {e}, max(k) {k}" for e, k in columns) + " |"
     lines = [
         f"### {title}",
@@ -123,13 +150,20 @@ def markdown_table(rows: list[dict], paper: dict, title: str) -> str:
         for e, k in columns:
             r = by_key[(method, e, k)]
             cell = f"{r['coverage']:.3f}±{r['coverage_std']:.3f} / {r['avg_k']:.2f}"
-            if (method, e, k) in paper:
-                pc, pk = paper[(method, e, k)]
+            if (paper_name(method), e, k) in paper:
+                pc, pk = paper[(paper_name(method), e, k)]
                 cell += f"<br>*paper {pc:.3f} / {pk:.2f}*"
             cells.append(cell)
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
     measurement_rows = [
         f"| {m} | " + " | ".join(f"{by_key[(m, e, k)]['avg_measurements']:.0f}" for e, k in columns) + " |"
+        for m in methods
+    ]
+    first = {m: by_key[(m, EPSILONS[0], max_ks[0])] for m in methods}
+    per_success_rows = [
+        f"| {m} | "
+        + " | ".join(f"{by_key[(m, e, k)]['measurements_per_success']:.1f}" for e, k in columns)
+        + f" | {first[m]['seconds_per_episode']:.3f} | {first[m]['pairs']} |"
         for m in methods
     ]
     lines += [
@@ -139,23 +173,31 @@ def markdown_table(rows: list[dict], paper: dict, title: str) -> str:
         header,
         "|---|" + "---|" * len(columns),
         *measurement_rows,
+        "",
+        "beam measurements per success (all measurements spent / episodes that reached epsilon), wall time "
+        "per episode (s, this machine, all max(k) iterations) and pairs per seed",
+        "",
+        header[:-1] + "| s / episode | pairs |",
+        "|---|" + "---|" * (len(columns) + 2),
+        *per_success_rows,
     ]
-    if not paper:
+    if paper:
         lines += [
             "",
-            "The paper's own figures are not in this repository: the copies of the paper available to "
-            "this project stop before its Table 1. Add them to the --paper-figures CSV to print them here.",
+            "*paper*: the figures printed in the paper's Table 1 for the row's method, measured on its own "
+            "environment (an MLP fitted to its Zemax samples), 500 experiments x 3 seeds; rows without one are "
+            "methods the paper did not run.",
         ]
+    else:
+        lines += ["", "No paper figures were found (--paper-figures) to print beside ours."]
     return "\n".join(lines) + "\n"
 
 
 def plot_coverage(curves: dict, path: Path, title: str) -> None:
-    import matplotlib
+    from matplotlib.figure import Figure  # drawn straight to a file: no pyplot, no backend switched
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(EPSILONS), figsize=(11, 4), sharey=True)
+    fig = Figure(figsize=(11, 4))
+    axes = fig.subplots(1, len(EPSILONS), sharey=True)
     for ax, epsilon in zip(axes, EPSILONS, strict=True):
         for method, runs in curves.items():
             curve = np.mean([(best <= epsilon).mean(axis=0) for best, _ in runs], axis=0)
@@ -168,59 +210,122 @@ def plot_coverage(curves: dict, path: Path, title: str) -> None:
     axes[-1].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
-def build_parser() -> argparse.ArgumentParser:
+ALIGNERS = ("LM-Broyden", "model")
+"""Model-based methods: they need a model beamline (``--model``, by default the benchmarked one)."""
+SLOW = ("BO", "TuRBO")  # sequential per pair and per query: --slow-pairs limits them
+
+
+def build_parser() -> cli.Parser:
     """The command-line parser (also used by the docs tests to check every documented command)."""
-    parser = argparse.ArgumentParser(prog="python -m rl.benchmark", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--beamline", default="beamlines/system1.yaml")
-    parser.add_argument("--backend", default="raytrace", choices=["raytrace", "surrogate"])
-    parser.add_argument("--surrogate")
-    parser.add_argument("--agents", nargs="*", default=[], metavar="CKPT")
-    parser.add_argument("--methods", nargs="*", default=list(METHODS), choices=list(METHODS))
-    parser.add_argument("--pairs", type=int, default=500)
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--bo-pairs", type=int, default=None, help="run BO on only the first N pairs (it is slow)")
-    parser.add_argument("--max-k", type=int, default=max(MAX_KS))
-    parser.add_argument("--quick", action="store_true", help="4 pairs (BO 2), 1 seed, populations of 6: for CI")
-    parser.add_argument("--out", help="output folder (default results/<beamline>_<backend>)")
-    parser.add_argument("--paper-figures", default="results/paper_table1.csv")
+    parser = cli.Parser(prog="python -m rl.benchmark", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--beamline", default="beamlines/system1.yaml", help="beamline YAML (the machine's DOFs)")
+    parser.add_argument("--backend", default="raytrace", choices=["raytrace", "surrogate"], help="the machine")
+    parser.add_argument("--surrogate", help="surrogate checkpoint, for --backend surrogate")
+    parser.add_argument("--model", help="beamline YAML the model-based methods use (default: --beamline)")
+    parser.add_argument("--agents", nargs="*", default=[], metavar="CKPT", help="agent checkpoints, one row each")
+    choices = [*METHODS, *ALIGNERS]
+    parser.add_argument("--methods", nargs="*", default=choices, choices=choices, help="baselines and aligners")
+    parser.add_argument("--pairs", type=cli.positive_int, default=None, help="(initial, target) pairs per seed [500]")
+    parser.add_argument("--seeds", type=cli.seed, nargs="+", default=None, help="seeds of the pairs [0 1 2]")
+    parser.add_argument(
+        "--slow-pairs",
+        "--bo-pairs",
+        dest="slow_pairs",
+        type=cli.positive_int,
+        default=None,
+        help="run the sequential BO methods (BO, TuRBO) on only the first N pairs",
+    )
+    parser.add_argument("--max-k", type=cli.positive_int, default=None, help="iterations per run [50]")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="small defaults for CI: 4 pairs (slow methods 1), 1 seed, max(k) 10, populations of 6",
+    )
+    parser.add_argument(
+        "--out", type=cli.output_folder, help="output folder (default: a new runs/benchmark/<beamline>_<machine>[-N])"
+    )
+    parser.add_argument("--paper-figures", default="results/paper_table1.csv", help="the paper's Table 1 (CSV)")
     return parser
+
+
+def fresh_folder(base: Path) -> Path:
+    """``base``, or ``base-2``, ``base-3``, ... : a folder that does not exist yet (no run is overwritten)."""
+    candidate, k = base, 1
+    while candidate.exists():
+        k += 1
+        candidate = base.with_name(f"{base.name}-{k}")
+    return candidate
+
+
+def aligner_curves(name: str, model, task: AlignmentTask, pairs, max_k: int, stop: float):
+    """Best-so-far WMAE per pair for a model-based aligner; episodes stop once below ``stop`` mm (their
+    best-so-far curves stay below every threshold of the table from there on)."""
+    from rl.aligners import JacobianAligner, ModelAligner, run_aligner
+
+    aligner = JacobianAligner(model) if name == "LM-Broyden" else ModelAligner(model)
+    result = run_aligner(aligner, task, pairs, max_k, stop)
+    best = np.minimum.accumulate(result.history, axis=1)
+    return aligner.name, best, 1 + np.arange(max_k + 1)
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     settings = BaselineSettings()
+    quick = {"pairs": 4, "seeds": [0], "slow_pairs": 1, "max_k": 10} if args.quick else {}
+    for key, default in {"pairs": 500, "seeds": [0, 1, 2], "slow_pairs": None, "max_k": max(MAX_KS)}.items():
+        if getattr(args, key) is None:  # --quick fills in only what was not given explicitly
+            setattr(args, key, quick.get(key, default))
     if args.quick:
-        args.pairs, args.seeds, args.max_k, args.bo_pairs = 4, [0], max(MAX_KS), 2
-        settings = BaselineSettings(de_population=6, ga_population=6, pso_population=6, bo_random_points=100)
+        settings = BaselineSettings(
+            de_population=6, ga_population=6, pso_population=6, bo_random_points=100, cma_population=6
+        )
     try:
         backend = make_backend(args.backend, args.beamline, args.surrogate)
         beamline = backend.beamline
+        model = load(args.model) if args.model else beamline
         task = AlignmentTask(backend, max_steps=args.max_k)
-        out = Path(args.out or f"results/{beamline.name}_{args.backend}{'_quick' if args.quick else ''}")
+        label = environment_label(args.backend, args.surrogate)
+        out = (
+            Path(args.out)
+            if args.out
+            else fresh_folder(Path("runs/benchmark") / f"{beamline.name}_{label}{'_quick' if args.quick else ''}")
+        )
         out.mkdir(parents=True, exist_ok=True)
         curves: dict[str, list] = {}
+        seconds: dict[str, float] = {}
+        episodes: dict[str, int] = {}
         started = time.perf_counter()
         pairs_by_seed = {seed: evaluation_pairs(task, args.pairs, seed) for seed in args.seeds}
+        agent_labels = agent_row_labels(args.agents, label)
         jobs = [(seed, name) for seed in args.seeds for name in [*args.agents, *args.methods]]
         for seed, name in tqdm(jobs, desc=f"benchmark {beamline.name}", unit="run"):
             pairs = pairs_by_seed[seed]
+            t = time.perf_counter()
             if name in METHODS:
-                n = args.bo_pairs if (name == "BO" and args.bo_pairs) else args.pairs
+                n = args.slow_pairs if (name in SLOW and args.slow_pairs) else args.pairs
                 trace = run_method(name, task, pairs[0][:n], pairs[2][:n], args.max_k, seed, settings)
-                curves.setdefault(name, []).append((trace.best_wmae, trace.measurements))
+                row, best, measurements = name, trace.best_wmae, trace.measurements
+            elif name in ALIGNERS:
+                row, best, measurements = aligner_curves(name, model, task, pairs, args.max_k, min(EPSILONS) / 5)
+                if args.model:
+                    row += f" [model {Path(args.model).stem}]"
             else:
-                label, best, measurements = agent_curves(
-                    name, task, pairs, args.max_k, environment_label(args.backend, args.surrogate)
-                )
-                curves.setdefault(label, []).append((best, measurements))
+                _, best, measurements = agent_curves(name, task, pairs, args.max_k, label)
+                row = agent_labels[name]
+            curves.setdefault(row, []).append((best, measurements))
+            seconds[row] = seconds.get(row, 0.0) + time.perf_counter() - t
+            episodes[row] = episodes.get(row, 0) + len(best)
         elapsed = time.perf_counter() - started
     except BeamlineError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    rows = summarise(curves)
+    rows = summarise(
+        curves,
+        [k for k in MAX_KS if k <= args.max_k] or [args.max_k],
+        seconds_per_episode={k: seconds[k] / episodes[k] for k in seconds},
+    )
     with open(out / "table.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
@@ -232,7 +337,7 @@ def main(argv: list[str] | None = None) -> int:
     command = "python -m rl.benchmark " + " ".join(argv if argv is not None else sys.argv[1:])
     (out / "command.txt").write_text(
         f"{command}\n# {len(args.seeds)} seeds x {args.pairs} pairs"
-        f"{f' (BO on {args.bo_pairs})' if args.bo_pairs else ''}, {elapsed:.0f} s\n"
+        f"{f' (BO and TuRBO on {args.slow_pairs})' if args.slow_pairs else ''}, {elapsed:.0f} s\n"
     )
     print((out / "table.md").read_text())
     print(f"wrote {out}/table.csv, table.md, coverage.png ({elapsed:.0f} s)")

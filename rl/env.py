@@ -45,6 +45,18 @@ from optics_twin.backends import Backend, make_backend
 _MAX_DRAWS = 200
 
 
+def _check_number(name: str, value, low: float | None = None, strict: bool = False) -> None:
+    """A finite number (and above ``low``), or a ValueError naming it: NaN parameters make NaN rewards."""
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float | np.integer | np.floating)
+        or not np.isfinite(value)
+    ):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    if low is not None and (value <= low if strict else value < low):
+        raise ValueError(f"{name} must be {'>' if strict else '>='} {low}, got {value!r}")
+
+
 def wmae(achieved: np.ndarray, desired: np.ndarray, beta: float = 2.0) -> np.ndarray:
     """Weighted mean absolute error (mm): mean centre error + beta * mean semi-axis error, over the last axis."""
     diff = np.abs(np.asarray(achieved, float) - np.asarray(desired, float))
@@ -71,8 +83,12 @@ class AlignmentTask:
         max_steps: int = 50,
         lost_penalty: float | None = None,
     ):
-        if epsilon <= 0 or max_steps < 1:
-            raise ValueError(f"epsilon must be > 0 mm and max_steps >= 1, got {epsilon}, {max_steps}")
+        _check_number("epsilon", epsilon, low=0.0, strict=True)
+        _check_number("beta", beta, low=0.0)
+        if lost_penalty is not None:
+            _check_number("lost_penalty", lost_penalty)
+        if isinstance(max_steps, bool) or not isinstance(max_steps, int | np.integer) or max_steps < 1:
+            raise ValueError(f"max_steps must be an integer >= 1, got {max_steps!r}")
         self.backend = backend
         beamline = backend.beamline
         self.low, self.high = beamline.dof_bounds
@@ -94,6 +110,14 @@ class AlignmentTask:
     def normalised(self, dofs: np.ndarray) -> np.ndarray:
         return (2.0 * (dofs - self.low) / (self.high - self.low) - 1.0).astype(np.float32)
 
+    def measure(self, dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The backend's states (n, 4) mm and beam-arrived flags (n,) for DOFs (n, D); a row that is not
+        finite (a broken backend) counts as beam lost and reads zero, so no NaN reaches an observation."""
+        states, valid = self.backend.state(dofs)
+        states = np.asarray(states, float)
+        valid = np.asarray(valid, bool) & np.isfinite(states).all(axis=-1)
+        return np.where(valid[..., None], states, 0.0), valid
+
     # --- sampling -------------------------------------------------------------------------------
     def draw_valid(self, rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
         """``n`` DOF vectors uniform in the ranges whose beam arrives, and their states."""
@@ -101,7 +125,7 @@ class AlignmentTask:
         filled = 0
         for _ in range(_MAX_DRAWS):
             candidates = rng.uniform(self.low, self.high, (2 * (n - filled), self.n_dofs))
-            s, valid = self.backend.state(candidates)
+            s, valid = self.measure(candidates)
             take = np.flatnonzero(valid)[: n - filled]
             dofs[filled : filled + len(take)], states[filled : filled + len(take)] = candidates[take], s[take]
             filled += len(take)
@@ -112,9 +136,21 @@ class AlignmentTask:
     def initial(self, rng: np.random.Generator, n: int, options: dict | None):
         """Initial DOFs, states and target states for ``n`` episodes (options fix any of them)."""
         options = options or {}
+        unknown = set(options) - {"initial_dofs", "target_dofs", "target_state"}
+        if unknown:
+            raise ValueError(
+                f"unknown reset options {sorted(unknown)}; expected initial_dofs, target_dofs or target_state"
+            )
+        for key, size in (("initial_dofs", self.n_dofs), ("target_dofs", self.n_dofs), ("target_state", 4)):
+            if key in options:
+                value = np.asarray(options[key], float)
+                if value.shape[-1:] != (size,) or not np.isfinite(value).all():
+                    raise ValueError(f"options[{key!r}] must be {size} finite numbers, got {options[key]!r}")
+        if "target_state" in options and (np.asarray(options["target_state"], float)[..., 2:] <= 0).any():
+            raise ValueError("options['target_state']: the semi-axes a, b must be > 0 mm")
         if "initial_dofs" in options:
             dofs = np.broadcast_to(np.asarray(options["initial_dofs"], float), (n, self.n_dofs)).copy()
-            states, valid = self.backend.state(dofs)
+            states, valid = self.measure(dofs)
             if not valid.all():
                 raise ValueError("options['initial_dofs']: the beam does not reach the detector there")
         else:
@@ -123,7 +159,7 @@ class AlignmentTask:
             targets = np.broadcast_to(np.asarray(options["target_state"], float), (n, 4)).copy()
         elif "target_dofs" in options:
             t_dofs = np.broadcast_to(np.asarray(options["target_dofs"], float), (n, self.n_dofs))
-            targets, valid = self.backend.state(t_dofs)
+            targets, valid = self.measure(t_dofs)
             if not valid.all():
                 raise ValueError("options['target_dofs']: the beam does not reach the detector there")
         else:
@@ -131,8 +167,16 @@ class AlignmentTask:
         return dofs, states, targets
 
     def move(self, dofs: np.ndarray, actions: np.ndarray):
-        """Apply actions in [-1, 1]: new DOFs (clipped to the ranges) and which DOFs were clipped."""
-        actions = np.clip(np.asarray(actions, float), -1.0, 1.0)
+        """Apply actions in [-1, 1]: new DOFs (clipped to the ranges) and which DOFs were clipped.
+
+        Raises ValueError for actions of the wrong shape or with NaN or inf (they would otherwise put
+        NaN in every later observation)."""
+        actions = np.asarray(actions, float)
+        if actions.shape != np.shape(dofs):
+            raise ValueError(f"actions of shape {actions.shape}, expected {np.shape(dofs)} (one per DOF)")
+        if not np.isfinite(actions).all():
+            raise ValueError("actions must be finite numbers in [-1, 1] (got NaN or inf)")
+        actions = np.clip(actions, -1.0, 1.0)
         wanted = dofs + actions * self.steps_per_action
         moved = np.clip(wanted, self.low, self.high)
         return moved, moved != wanted
@@ -208,7 +252,7 @@ class BeamlineAlign(gym.Env):
         if self._dofs is None:
             raise RuntimeError("call reset() before step()")
         dofs, clipped = self.task.move(self._dofs[None], np.asarray(action)[None])
-        states, valid = self.backend.state(dofs)
+        states, valid = self.task.measure(dofs)
         self._dofs, self._state, self._steps = dofs[0], states[0], self._steps + 1
         lost = bool(~valid[0])
         obs = self._observation(lost)
@@ -275,7 +319,7 @@ class BeamlineAlignVector(VectorEnv):
         if self._dofs is None:
             raise RuntimeError("call reset() before step()")
         dofs, clipped = self.task.move(self._dofs, actions)
-        states, valid = self.backend.state(dofs)
+        states, valid = self.task.measure(dofs)
         self._dofs, self._states, self._lost = dofs, states, ~valid
         self._steps += 1
         restart = self._done

@@ -30,12 +30,14 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from optics_twin import cli
 from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.schema import BeamlineError
 from rl import checkpoints
 from rl.agents import ACTORS, DDPG, DDPGConfig, HindsightBuffer
+from rl.aligners.policy import policy_input
 from rl.env import BeamlineAlignVector
-from rl.evaluate import evaluation_pairs, policy_input, run_episodes
+from rl.evaluate import evaluation_pairs, run_episodes
 
 
 @dataclass
@@ -261,12 +263,11 @@ def train(config: TrainConfig, resume: bool = False) -> Path:
 def plot_learning_curves(run_dirs: list[Path], path: Path, title: str | None = None) -> Path:
     """Evaluation coverage (markers) and smoothed training success against environment steps, per run."""
     import matplotlib
+    from matplotlib.figure import Figure  # drawn straight to a file: no pyplot, no backend switched
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for run_dir, color in zip(run_dirs, plt.rcParams["axes.prop_cycle"].by_key()["color"], strict=False):
+    fig = Figure(figsize=(7, 4))
+    ax = fig.subplots()
+    for run_dir, color in zip(run_dirs, matplotlib.rcParams["axes.prop_cycle"].by_key()["color"], strict=False):
         rows = list(csv.DictReader(open(Path(run_dir) / "metrics.csv")))
         config = json.loads((Path(run_dir) / "config.json").read_text())
         train_rows = [r for r in rows if r["kind"] == "train" and r["success"] != ""]
@@ -294,7 +295,6 @@ def plot_learning_curves(run_dirs: list[Path], path: Path, title: str | None = N
     ax.set_title(title or Path(run_dirs[0]).name)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path
 
 
@@ -304,26 +304,58 @@ def plot_learning_curve(run_dir: Path) -> Path:
 
 
 CHOICES = {"agent": list(ACTORS), "backend": ["raytrace", "surrogate"]}
+OPTIONS = {  # option: (type that checks its range, help with its unit)
+    "beamline": (str, "beamline YAML file"),
+    "backend": (str, "environment: the ray tracer or a surrogate"),
+    "surrogate": (cli.existing_file, "surrogate checkpoint, for --backend surrogate"),
+    "agent": (str, "the actor: attention (the paper's), no-attention (its ablation) or ddpg (plain)"),
+    "seed": (cli.seed, "seed of everything random in the run"),
+    "device": (cli.device, "torch device of the networks and the backend"),
+    "total_steps": (cli.positive_int, "environment transitions to collect in all"),
+    "num_envs": (cli.positive_int, "environments stepped together (one batched trace per step)"),
+    "max_steps": (cli.positive_int, "training episode length, steps"),
+    "epsilon": (cli.positive_float, "training success threshold on WMAE, mm"),
+    "observe_dofs": (None, "give the actor the motor positions too (the paper's input is [s_t; s_e])"),
+    "her_ratio": (cli.probability, "fraction of sampled transitions relabelled with a future goal"),
+    "buffer_episodes": (cli.positive_int, "episodes the replay buffer holds"),
+    "learning_starts": (cli.nonnegative_int, "transitions collected before the first update"),
+    "updates_per_step": (cli.positive_float, "gradient updates per collected transition"),
+    "eval_every": (cli.positive_int, "transitions between evaluations"),
+    "eval_episodes": (cli.positive_int, "fixed (initial, target) pairs of each evaluation"),
+    "eval_max_steps": (cli.positive_int, "steps per evaluation episode"),
+    "eval_epsilon": (cli.positive_float, "evaluation success threshold on WMAE, mm"),
+    "eval_seed": (cli.seed, "seed of the evaluation pairs"),
+    "run_dir": (cli.output_folder, "run folder (default runs/<beamline>-<agent>-<seed>)"),
+    "hidden": (cli.positive_int, "hidden units per layer"),
+    "actor_lr": (cli.positive_float, "actor learning rate"),
+    "critic_lr": (cli.positive_float, "critic learning rate"),
+    "gamma": (cli.probability, "discount factor"),
+    "tau": (cli.probability, "soft target update rate"),
+    "sigma": (cli.nonnegative_float, "exploration noise, standard deviation of the action"),
+    "batch_size": (cli.positive_int, "transitions per gradient update"),
+}
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser() -> cli.Parser:
     """The command-line parser (also used by the docs tests to check every documented command)."""
-    parser = argparse.ArgumentParser(prog="python -m rl.train", description=__doc__.split("\n\n")[0])
+    parser = cli.Parser(prog="python -m rl.train", description=__doc__.split("\n\n")[0])
     parser.add_argument("--resume", metavar="RUN_DIR", help="continue the run in RUN_DIR (its config.json)")
+    parser.add_argument(
+        "--overwrite", action="store_true", help="start afresh in a run folder that already holds a run (deletes it)"
+    )
     defaults = TrainConfig()
-    for f in dataclasses.fields(TrainConfig):
-        if f.name == "ddpg":
-            continue
-        value = getattr(defaults, f.name)
-        flag = f"--{f.name.replace('_', '-')}"
+    fields = [(f.name, getattr(defaults, f.name)) for f in dataclasses.fields(TrainConfig) if f.name != "ddpg"]
+    fields += [(f.name, getattr(defaults.ddpg, f.name)) for f in dataclasses.fields(DDPGConfig)]
+    for name, value in fields:
+        flag = f"--{name.replace('_', '-')}"
+        kind, text = OPTIONS[name]
+        text = f"{text} (default: {value})"
         if isinstance(value, bool):
-            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None)
-        elif f.name in CHOICES:
-            parser.add_argument(flag, choices=CHOICES[f.name], default=None)
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=text)
+        elif name in CHOICES:
+            parser.add_argument(flag, choices=CHOICES[name], default=None, help=text)
         else:
-            parser.add_argument(flag, type=type(value) if value is not None else str, default=None)
-    for f in dataclasses.fields(DDPGConfig):
-        parser.add_argument(f"--{f.name.replace('_', '-')}", type=type(getattr(defaults.ddpg, f.name)), default=None)
+            parser.add_argument(flag, type=kind, default=None, help=text)
     return parser
 
 

@@ -6,13 +6,13 @@ import pytest
 
 from optics_twin.backends import make_backend
 from rl.baselines import METHODS, BaselineSettings, coverage_and_avg_k, run_method
+from rl.benchmark import ALIGNERS, markdown_table, read_paper_figures, summarise
 from rl.benchmark import main as benchmark_main
-from rl.benchmark import markdown_table, read_paper_figures, summarise
 from rl.env import AlignmentTask
 from tests.conftest import REPO
 
 SYSTEM1 = REPO / "beamlines" / "system1.yaml"
-SMALL = BaselineSettings(de_population=12, ga_population=12, pso_population=12, bo_random_points=300)
+SMALL = BaselineSettings(de_population=12, ga_population=12, pso_population=12, bo_random_points=300, cma_population=12)
 
 
 @pytest.fixture(scope="module")
@@ -29,15 +29,20 @@ def easy_pairs():
 @pytest.mark.parametrize("method", METHODS)
 def test_each_baseline_improves_wmae_on_an_easy_target(method, easy_pairs):
     task, dofs0, targets = easy_pairs
-    trace = run_method(method, task, dofs0, targets, iterations=25, seed=0, settings=SMALL)
-    assert trace.best_wmae.shape == (4, 26)
+    pairs, iterations = (2, 8) if method == "TuRBO" else (4, 25)  # TuRBO fits a GP per query: keep CI short
+    trace = run_method(method, task, dofs0[:pairs], targets[:pairs], iterations=iterations, seed=0, settings=SMALL)
+    assert trace.best_wmae.shape == (pairs, iterations + 1)
     assert np.all(np.diff(trace.best_wmae, axis=1) <= 0)  # best-so-far never gets worse
     # BO (UCB) explores the whole 12-D box and improves more slowly than the population methods
-    factor = 0.9 if method == "BO" else 0.7
+    factor = 0.9 if method in ("BO", "TuRBO") else 0.7
     assert trace.best_wmae[:, -1].mean() < factor * trace.best_wmae[:, 0].mean()
-    population = {"DE": 12, "GA": 12, "PSO": 12, "BO": 1}[method]
     per_iteration = np.diff(trace.measurements)
-    assert trace.measurements[0] == 1 and np.all(per_iteration[1:] == population)
+    assert trace.measurements[0] == 1
+    if method == "NM":  # the first iteration measures the simplex (D + 1); then 1 to D + 2 each
+        assert 13 <= per_iteration[0] <= 27 and np.all((per_iteration[1:] >= 0) & (per_iteration[1:] <= 14))
+    else:
+        population = {"DE": 12, "GA": 12, "PSO": 12, "BO": 1, "CMA-ES": 12, "TuRBO": 1}[method]
+        assert np.all(per_iteration[1:] == population)
 
 
 def test_baselines_are_reproducible(easy_pairs):
@@ -80,7 +85,7 @@ def test_quick_benchmark_runs_end_to_end(tmp_path):
     for name in ("table.csv", "table.md", "coverage.png", "command.txt"):
         assert (out / name).exists(), name
     rows = (out / "table.csv").read_text().splitlines()
-    assert len(rows) == 1 + len(METHODS) * 6
+    assert len(rows) == 1 + (len(METHODS) + len(ALIGNERS)) * 2  # two epsilons at max(k) 10 (--quick)
 
 
 def test_agent_rows_say_when_the_agent_learnt_on_another_environment():

@@ -1,0 +1,138 @@
+"""Align a beamline once and print every step: ``python -m rl.align --beamline beamlines/system1.yaml``.
+
+    python -m rl.align --beamline beamlines/system1.yaml --method gradient --target 0.5,-0.3,0.12,0.10
+    python -m rl.align --beamline beamlines/system1.yaml --backend surrogate \\
+        --surrogate checkpoints/surrogates/system1_zemax.pt --model beamlines/system1.yaml --seed 3
+    python -m rl.align --method agent --agent checkpoints/agents/system1-attention-42.pt --seed 1
+
+The machine is ``--backend`` on ``--beamline`` (the twin, or a surrogate standing in for the real
+beamline); ``--model`` is the beamline file the model-based methods believe in (default the same one:
+the matched case). The start is a random configuration (``--seed``) whose beam reaches the camera,
+or ``--start`` offsets; the target a state ``--target cx,cy,a,b`` (mm) or, by default, the state of
+another random configuration. Methods: ``gradient`` (the model-based aligner: the twin's Jacobian,
+Levenberg-Marquardt, online corrections; :class:`rl.aligners.ModelAligner`), ``lm-broyden`` (one
+Jacobian at the nominal pose, Broyden-corrected) and ``agent`` (a trained checkpoint). Stops when the
+WMAE is within ``--epsilon`` (mm) or after ``--max-steps``; exit status 0 if aligned, 1 if not, 2 on
+bad input.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+from optics_twin import cli
+from optics_twin.backends import make_backend
+from optics_twin.beamline import load
+from optics_twin.checkpoint_io import check_same_beamline
+from optics_twin.schema import BeamlineError
+from rl.aligners import JacobianAligner, ModelAligner, PolicyAligner, run_aligner
+from rl.env import AlignmentTask
+
+METHODS = ("gradient", "lm-broyden", "agent")
+
+
+def state_argument(text: str) -> np.ndarray:
+    """``cx,cy,a,b`` in mm: four finite numbers, semi-axes > 0."""
+    parts = text.split(",")
+    values = [cli.finite_float(p) for p in parts] if len(parts) == 4 else None
+    if values is None or values[2] <= 0 or values[3] <= 0:
+        raise cli.argparse.ArgumentTypeError(f"{text!r}: expected cx,cy,a,b in mm with a, b > 0")
+    return np.array(values)
+
+
+def offsets_argument(text: str) -> np.ndarray:
+    return np.array([cli.finite_float(p) for p in text.split(",")])
+
+
+def build_parser() -> cli.Parser:
+    """The command-line parser (also used by the docs tests to check every documented command)."""
+    parser = cli.Parser(prog="python -m rl.align", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--beamline", default="beamlines/system1.yaml", help="beamline YAML of the machine")
+    parser.add_argument("--backend", default="raytrace", choices=["raytrace", "surrogate"], help="the machine")
+    parser.add_argument("--surrogate", type=cli.existing_file, help="surrogate checkpoint, for --backend surrogate")
+    parser.add_argument("--model", help="beamline YAML the model-based methods use (default: --beamline)")
+    parser.add_argument("--method", choices=METHODS, default="gradient", help="how to choose the moves")
+    parser.add_argument("--agent", type=cli.existing_file, help="agent checkpoint, for --method agent")
+    parser.add_argument("--target", type=state_argument, help="target state cx,cy,a,b (mm); default: random")
+    parser.add_argument("--start", type=offsets_argument, help="start DOF offsets, comma-separated (mm, deg)")
+    parser.add_argument("--seed", type=cli.seed, default=0, help="seed of the random start and target")
+    parser.add_argument("--epsilon", type=cli.positive_float, default=0.05, help="success threshold on WMAE, mm")
+    parser.add_argument("--max-steps", type=cli.positive_int, default=10, help="moves allowed")
+    parser.add_argument("--json", action="store_true", help="print the steps as one JSON object")
+    return parser
+
+
+def make_aligner(method: str, model, agent_path: str | None, machine_beamline):
+    if method == "gradient":
+        return ModelAligner(model)
+    if method == "lm-broyden":
+        return JacobianAligner(model)
+    if not agent_path:
+        raise BeamlineError("--method agent needs --agent CHECKPOINT")
+    from rl.checkpoints import load_agent
+
+    agent, saved = load_agent(agent_path)
+    check_same_beamline(machine_beamline, saved, "agent")
+    return PolicyAligner(agent, saved["config"].get("observe_dofs", False), name=f"agent {saved['agent_kind']}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        backend = make_backend(args.backend, args.beamline, args.surrogate)
+        model = load(args.model) if args.model else backend.beamline
+        task = AlignmentTask(backend, epsilon=args.epsilon, max_steps=args.max_steps)
+        options = {}
+        if args.start is not None:
+            if len(args.start) != task.n_dofs:
+                raise BeamlineError(
+                    f"--start: {len(args.start)} numbers for {task.n_dofs} DOFs {backend.beamline.dof_names}"
+                )
+            options["initial_dofs"] = args.start
+        if args.target is not None:
+            options["target_state"] = args.target
+        try:
+            pairs = task.initial(np.random.default_rng(args.seed), 1, options)
+        except ValueError as error:
+            raise BeamlineError(str(error)) from None
+        aligner = make_aligner(args.method, model, args.agent, backend.beamline)
+        result = run_aligner(aligner, task, pairs, args.max_steps, args.epsilon)
+    except BeamlineError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    end = int(result.steps[0]) if result.success[0] else int(np.isfinite(result.history[0]).sum() - 1)
+    steps = [
+        {
+            "step": k,
+            "dofs": result.dofs[0, k].round(6).tolist(),
+            "state": result.states[0, k].round(6).tolist(),
+            "wmae": float(result.history[0, k]),
+        }
+        for k in range(end + 1)
+    ]
+    report = {
+        "method": aligner.name,
+        "target": pairs[2][0].round(6).tolist(),
+        "success": bool(result.success[0]),
+        "beam_lost": bool(result.lost[0]),
+        "steps": steps,
+    }
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(
+            f"{aligner.name} on {backend.beamline.name} ({args.backend}); target {np.round(pairs[2][0], 4).tolist()} mm"
+        )
+        for s in steps:
+            wmae_text = "beam lost" if not np.isfinite(s["wmae"]) else f"WMAE {s['wmae']:.4f} mm"
+            print(f"  step {s['step']:2d}: state {np.round(s['state'], 4).tolist()}  {wmae_text}")
+        verdict = "aligned" if report["success"] else ("beam lost" if report["beam_lost"] else "not aligned")
+        print(f"{verdict} (epsilon {args.epsilon} mm) after {steps[-1]['step']} of {args.max_steps} steps")
+    return 0 if report["success"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

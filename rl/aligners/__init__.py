@@ -1,0 +1,20 @@
+"""Aligners: anything that, given the measured spot, the motor positions and the target, chooses the next
+move. The learned agents (:class:`PolicyAligner`) and the model-based ones (:class:`ModelAligner`,
+:class:`JacobianAligner`) share one protocol (:class:`Aligner`) and one episode loop
+(:func:`run_aligner`), so the benchmark, the evaluation, the recordings and the Bluesky plan drive
+any of them the same way."""
+
+from rl.aligners.base import Aligner, EpisodeResult, run_aligner
+from rl.aligners.model_based import JacobianAligner, ModelAligner, model_jacobian
+from rl.aligners.policy import PolicyAligner, policy_input
+
+__all__ = [
+    "Aligner",
+    "EpisodeResult",
+    "JacobianAligner",
+    "ModelAligner",
+    "PolicyAligner",
+    "model_jacobian",
+    "policy_input",
+    "run_aligner",
+]
