@@ -33,7 +33,7 @@ from tqdm import tqdm
 from optics_twin import cli
 from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.schema import BeamlineError
-from rl import checkpoints
+from rl import checkpoints, run_folder
 from rl.agents import ACTORS, DDPG, DDPGConfig, HindsightBuffer
 from rl.aligners.policy import policy_input
 from rl.env import BeamlineAlignVector
@@ -66,48 +66,20 @@ class TrainConfig:
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
 
-class RunLog:
-    """Metrics to a CSV file and TensorBoard, one row per log call."""
+class Interrupted(Exception):
+    """Training stopped by Ctrl-C (SIGINT) after saving a resumable checkpoint."""
 
-    def __init__(self, run_dir: Path, resume: bool):
-        from torch.utils.tensorboard import SummaryWriter
-
-        self.csv_path = run_dir / "metrics.csv"
-        self.writer = SummaryWriter(str(run_dir / "tensorboard"))
-        self.fields = [
-            "step",
-            "kind",
-            "episodes",
-            "return",
-            "success",
-            "final_wmae",
-            "coverage",
-            "avg_k",
-            "critic_loss",
-            "actor_loss",
-            "q",
-            "seconds",
-        ]
-        if not (resume and self.csv_path.exists()):
-            with open(self.csv_path, "w", newline="") as f:
-                csv.writer(f).writerow(self.fields)
-
-    def log(self, step: int, kind: str, values: dict) -> None:
-        with open(self.csv_path, "a", newline="") as f:
-            csv.writer(f).writerow([step, kind] + [values.get(k, "") for k in self.fields[2:]])
-        for key, value in values.items():
-            if isinstance(value, int | float) and np.isfinite(value):
-                self.writer.add_scalar(f"{kind}/{key}", value, step)
-
-    def close(self) -> None:
-        self.writer.close()
+    def __init__(self, run_dir: Path, step: int):
+        super().__init__(f"interrupted at step {step}")
+        self.run_dir, self.step = run_dir, step
 
 
-def train(config: TrainConfig, resume: bool = False) -> Path:
+def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) -> Path:
+    """Train an agent as ``config`` says; returns the run folder (see :mod:`rl.run_folder` for its rules)."""
     beamline_name = Path(config.beamline).stem
     run_dir = Path(config.run_dir or f"runs/{beamline_name}-{config.agent}-{config.seed}")
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "config.json").write_text(json.dumps(asdict(config), indent=2))
+    saved_config = json.loads((run_dir / "config.json").read_text()) if resume else None
+    run_folder.prepare(run_dir, asdict(config), resume, overwrite, saved_config)  # checks first, then writes
     torch.manual_seed(config.seed)
     rng = np.random.default_rng(config.seed)
 
@@ -128,16 +100,26 @@ def train(config: TrainConfig, resume: bool = False) -> Path:
 
     agent = DDPG(config.agent, state_dim + 4, n_dofs, config.ddpg, device=config.device)
     buffer = HindsightBuffer(config.buffer_episodes, config.max_steps, state_dim, n_dofs, config.her_ratio)
-    step, episodes, best = 0, 0, (-1.0, -np.inf)
+    step, episodes, updates, best = 0, 0, 0, (-1.0, -np.inf)
     if resume:
         saved = checkpoints.load(run_dir / "last.pt")
         check_same_beamline(beamline, saved, "run to resume")
+        if saved.get("policy_only"):
+            raise BeamlineError(f"{run_dir / 'last.pt'}: a policy-only export cannot resume training")
         agent.load_state_dict(saved["agent"])
         buffer.load_state_dict(dict(np.load(run_dir / "buffer.npz")))
         step, episodes, best = saved["step"], saved["episodes"], tuple(saved["best"])
+        updates = saved.get("updates", 0)
         rng.bit_generator.state = saved["rng"]
         torch.set_rng_state(saved["torch_rng"])
-    log = RunLog(run_dir, resume)
+        if step >= config.total_steps:
+            print(
+                f"{run_dir}: already at step {step} of --total-steps {config.total_steps}: nothing to do "
+                "(give a larger --total-steps to continue)",
+                file=sys.stderr,
+            )
+            return run_dir
+    log = run_folder.RunLog(run_dir, resume_step=step if resume else None)
 
     def policy_state(obs):
         return obs["observation"] if config.observe_dofs else obs["achieved_goal"]
@@ -146,6 +128,7 @@ def train(config: TrainConfig, resume: bool = False) -> Path:
         extra = {
             "step": step,
             "episodes": episodes,
+            "updates": updates,
             "best": list(best),
             "evaluation": evaluation,
             "rng": rng.bit_generator.state,
@@ -155,7 +138,12 @@ def train(config: TrainConfig, resume: bool = False) -> Path:
         }
         checkpoints.save(run_dir / name, agent, asdict(config), beamline, extra)
 
+    def save_resumable(evaluation: dict) -> None:
+        run_folder.save_buffer(run_dir / "buffer.npz", buffer.state_dict())
+        save("last.pt", evaluation)
+
     def evaluate() -> dict:
+        tqdm.write(f"step {step}: evaluating on {len(eval_pairs[0])} fixed pairs ...")
         result = run_episodes(agent, task, eval_pairs, config.eval_max_steps, config.eval_epsilon, config.observe_dofs)
         return result.summary()
 
@@ -176,84 +164,102 @@ def train(config: TrainConfig, resume: bool = False) -> Path:
     for i in range(config.num_envs):
         start(i, obs)
     restarting = np.zeros(config.num_envs, bool)
-    recent = {"return": [], "success": [], "final_wmae": []}
-    losses = {}
+    recent = {"return": [], "success": [], "final_wmae": [], "lost": []}
+    smoothed = {}  # exponential moving averages of the training figures the progress bar shows
+    losses, last_evaluation = {}, {}
     started = time.perf_counter()
     updates_due = 0.0
     progress = tqdm(total=config.total_steps, initial=step, desc=f"{beamline_name} {config.agent}", unit="step")
-    while step < config.total_steps:
-        # --- act: the actor with Gaussian exploration noise (untrained during the warm-up, as in the
-        # paper's code: uniform random moves of up to half a range would lose the beam at once) ------
-        x = policy_input(policy_state(obs)[:, :4], policy_state(obs)[:, 4:], obs["desired_goal"], config.observe_dofs)
-        actions, _ = agent.act(x, rng, noise=True)
-        next_obs, rewards, terminated, truncated, info = envs.step(actions)
+    try:
+        while step < config.total_steps:
+            # --- act: the actor with Gaussian exploration noise (untrained during the warm-up, as in the
+            # paper's code: uniform random moves of up to half a range would lose the beam at once) ------
+            x = policy_input(
+                policy_state(obs)[:, :4], policy_state(obs)[:, 4:], obs["desired_goal"], config.observe_dofs
+            )
+            actions, _ = agent.act(x, rng, noise=True)
+            next_obs, rewards, terminated, truncated, info = envs.step(actions)
 
-        # --- record transitions; a finished episode goes to the hindsight buffer -------------------
-        for i in range(config.num_envs):
-            if restarting[i]:  # next-step autoreset: this step only started a new episode
-                start(i, next_obs)
-                continue
-            ep = current[i]
-            ep["actions"].append(actions[i])
-            ep["states"].append(policy_state(next_obs)[i])
-            ep["achieved"].append(next_obs["achieved_goal"][i])
-            ep["lost"].append(bool(info["beam_lost"][i]))
-            ep["return"] += float(rewards[i])
-            if terminated[i] or truncated[i]:
-                buffer.add_episode(
-                    np.array(ep["states"]),
-                    np.array(ep["achieved"]),
-                    ep["desired"],
-                    np.array(ep["actions"]),
-                    np.array(ep["lost"]),
+            # --- record transitions; a finished episode goes to the hindsight buffer -------------------
+            for i in range(config.num_envs):
+                if restarting[i]:  # next-step autoreset: this step only started a new episode
+                    start(i, next_obs)
+                    continue
+                ep = current[i]
+                ep["actions"].append(actions[i])
+                ep["states"].append(policy_state(next_obs)[i])
+                ep["achieved"].append(next_obs["achieved_goal"][i])
+                ep["lost"].append(bool(info["beam_lost"][i]))
+                ep["return"] += float(rewards[i])
+                if terminated[i] or truncated[i]:
+                    buffer.add_episode(
+                        np.array(ep["states"]),
+                        np.array(ep["achieved"]),
+                        ep["desired"],
+                        np.array(ep["actions"]),
+                        np.array(ep["lost"]),
+                    )
+                    episodes += 1
+                    recent["return"].append(ep["return"])
+                    recent["success"].append(float(info["is_success"][i]))
+                    recent["lost"].append(float(info["beam_lost"][i]))
+                    if np.isfinite(info["wmae"][i]):
+                        recent["final_wmae"].append(float(info["wmae"][i]))
+            restarting = terminated | truncated
+            obs = next_obs
+            step += config.num_envs
+            progress.update(config.num_envs)
+
+            # --- learn -------------------------------------------------------------------------------
+            if step >= config.learning_starts and buffer.size > 0:
+                updates_due += config.updates_per_step * config.num_envs
+                while updates_due >= 1.0:
+                    batch = buffer.sample(config.ddpg.batch_size, rng, envs.compute_reward, envs.compute_terminated)
+                    agent.normaliser.update(torch.as_tensor(np.concatenate([batch["states"], batch["goals"]], 1)))
+                    updates_due -= 1.0
+                    losses = agent.update(batch, with_info=updates_due < 1.0) or losses
+                    updates += 1
+
+            # --- log, evaluate, keep the best --------------------------------------------------------
+            if recent["return"] and (step // config.num_envs) % 20 == 0:
+                values = {
+                    "episodes": episodes,
+                    "return": float(np.mean(recent["return"])),
+                    "success": float(np.mean(recent["success"])),
+                    "beam_lost": float(np.mean(recent["lost"])),
+                    "final_wmae": float(np.median(recent["final_wmae"])) if recent["final_wmae"] else "",
+                    "updates": updates,
+                    "seconds": time.perf_counter() - started,
+                    **losses,
+                }
+                log.log(step, "train", values)
+                for key in ("return", "success", "beam_lost", "final_wmae"):
+                    if values[key] != "":
+                        smoothed[key] = 0.9 * smoothed.get(key, values[key]) + 0.1 * values[key]
+                progress.set_postfix(
+                    ret=f"{smoothed['return']:.2f}",
+                    success=f"{smoothed['success']:.2f}",
+                    lost=f"{smoothed['beam_lost']:.2f}",
+                    wmae=f"{smoothed['final_wmae']:.3f}" if "final_wmae" in smoothed else "-",
                 )
-                episodes += 1
-                recent["return"].append(ep["return"])
-                recent["success"].append(float(info["is_success"][i]))
-                recent["final_wmae"].append(float(info["wmae"][i]))
-        restarting = terminated | truncated
-        obs = next_obs
-        step += config.num_envs
-        progress.update(config.num_envs)
-
-        # --- learn -------------------------------------------------------------------------------
-        if step >= config.learning_starts and buffer.size > 0:
-            updates_due += config.updates_per_step * config.num_envs
-            while updates_due >= 1.0:
-                batch = buffer.sample(config.ddpg.batch_size, rng, envs.compute_reward, envs.compute_terminated)
-                agent.normaliser.update(torch.as_tensor(np.concatenate([batch["states"], batch["goals"]], 1)))
-                losses = agent.update(batch)
-                updates_due -= 1.0
-
-        # --- log, evaluate, keep the best --------------------------------------------------------
-        if recent["return"] and (step // config.num_envs) % 20 == 0:
-            finite = [w for w in recent["final_wmae"] if np.isfinite(w)]
-            values = {
-                "episodes": episodes,
-                "return": float(np.mean(recent["return"])),
-                "success": float(np.mean(recent["success"])),
-                "final_wmae": float(np.median(finite)) if finite else float("inf"),
-                "seconds": time.perf_counter() - started,
-                **losses,
-            }
-            log.log(step, "train", values)
-            progress.set_postfix(
-                ret=f"{values['return']:.2f}", success=f"{values['success']:.2f}", wmae=f"{values['final_wmae']:.3f}"
-            )
-            recent = {k: [] for k in recent}
-        if step % config.eval_every < config.num_envs or step >= config.total_steps:
-            evaluation = evaluate()
-            log.log(step, "eval", {**evaluation, "seconds": time.perf_counter() - started})
-            score = (evaluation["coverage"], -evaluation["avg_k"])
-            if score > best:
-                best = score
-                save("best.pt", evaluation)
-            save("last.pt", evaluation)
-            np.savez(run_dir / "buffer.npz", **buffer.state_dict())
-            tqdm.write(
-                f"step {step}: eval coverage {evaluation['coverage']:.3f} avg(k) {evaluation['avg_k']:.2f} "
-                f"(eps {config.eval_epsilon}, max-steps {config.eval_max_steps}); best {best[0]:.3f}"
-            )
+                recent = {k: [] for k in recent}
+            if step % config.eval_every < config.num_envs or step >= config.total_steps:
+                evaluation = last_evaluation = evaluate()
+                log.log(step, "eval", {**evaluation, "updates": updates, "seconds": time.perf_counter() - started})
+                score = (evaluation["coverage"], -evaluation["avg_k"])
+                if score > best:
+                    best = score
+                    save("best.pt", evaluation)
+                save_resumable(evaluation)
+                tqdm.write(
+                    f"step {step}: eval coverage {evaluation['coverage']:.3f} avg(k) {evaluation['avg_k']:.2f} "
+                    f"(eps {config.eval_epsilon}, max-steps {config.eval_max_steps}); best {best[0]:.3f}"
+                )
+    except KeyboardInterrupt:
+        progress.close()
+        save_resumable(last_evaluation)
+        log.close()
+        raise Interrupted(run_dir, step) from None
     progress.close()
     log.close()
     plot_learning_curve(run_dir)
@@ -359,7 +365,7 @@ def build_parser() -> cli.Parser:
     return parser
 
 
-def parse_args(argv) -> tuple[TrainConfig, bool]:
+def parse_args(argv) -> tuple[TrainConfig, bool, bool]:
     args = build_parser().parse_args(argv)
     if args.resume:
         config_path = Path(args.resume) / "config.json"
@@ -375,16 +381,29 @@ def parse_args(argv) -> tuple[TrainConfig, bool]:
     for f in dataclasses.fields(DDPGConfig):
         if getattr(args, f.name) is not None:
             setattr(config.ddpg, f.name, getattr(args, f.name))
-    return config, bool(args.resume)
+    if args.resume and args.overwrite:
+        raise BeamlineError("--resume continues a run and --overwrite deletes it: give one of them")
+    if args.resume and args.run_dir and Path(args.run_dir) != Path(args.resume):
+        raise BeamlineError(f"--resume {args.resume} resumes in its own folder; drop --run-dir {args.run_dir}")
+    if config.backend == "surrogate" and not config.surrogate:
+        raise BeamlineError("--backend surrogate needs --surrogate CHECKPOINT")
+    return config, bool(args.resume), bool(args.overwrite)
 
 
 def main(argv: list[str] | None = None) -> int:
     try:
-        config, resume = parse_args(argv)
-        run_dir = train(config, resume)
+        config, resume, overwrite = parse_args(argv)
+        run_dir = train(config, resume, overwrite)
     except BeamlineError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
+    except Interrupted as stop:
+        print(
+            f"interrupted at step {stop.step}: saved a resumable checkpoint; continue with "
+            f"python -m rl.train --resume {stop.run_dir}",
+            file=sys.stderr,
+        )
+        return 130
     print(f"run directory: {run_dir} (best.pt, last.pt, metrics.csv, learning_curve.png)")
     return 0
 

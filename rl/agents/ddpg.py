@@ -34,10 +34,9 @@ class DDPGConfig:
 
 
 def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
-    """``target <- (1 - tau) target + tau source``, parameter by parameter."""
+    """``target <- (1 - tau) target + tau source``, all parameters in one fused call."""
     with torch.no_grad():
-        for t, s in zip(target.parameters(), source.parameters(), strict=True):
-            t.mul_(1.0 - tau).add_(s, alpha=tau)
+        torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
 
 
 class DDPG:
@@ -52,8 +51,9 @@ class DDPG:
         self.target_actor = copy.deepcopy(self.actor)
         self.target_critic = copy.deepcopy(self.critic)
         self.normaliser = RunningNormaliser(in_dim).to(self.device)
-        self.actor_optimiser = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
-        self.critic_optimiser = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
+        # foreach: one fused kernel per step over all parameters instead of a loop of small ones
+        self.actor_optimiser = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr, foreach=True)
+        self.critic_optimiser = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr, foreach=True)
         self.n_actions = n_actions
 
     def _tensor(self, x) -> torch.Tensor:
@@ -76,21 +76,30 @@ class DDPG:
         next_q = self.target_critic(x_next, self.target_actor(x_next)[0])
         return self._tensor(batch["rewards"]) + self.config.gamma * not_terminal * next_q
 
-    def update(self, batch: dict) -> dict:
-        """One gradient step of critic and actor on a sampled batch, then soft target updates."""
+    def update(self, batch: dict, with_info: bool = True) -> dict:
+        """One gradient step of critic and actor on a sampled batch, then soft target updates.
+
+        The critic's weights are frozen while the actor's loss is differentiated (their gradients would
+        be thrown away: about a sixth of the update's arithmetic). ``with_info=False`` skips copying the
+        losses back to Python (a device synchronisation) when nobody logs them.
+        """
         x = self.normaliser(self._tensor(np.concatenate([batch["states"], batch["goals"]], 1)))
         actions = self._tensor(batch["actions"])
         target = self.td_target(batch)
         critic_loss = nn.functional.mse_loss(self.critic(x, actions), target)
-        self.critic_optimiser.zero_grad()
+        self.critic_optimiser.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_optimiser.step()
+        self.critic.requires_grad_(False)
         actor_loss = -self.critic(x, self.actor(x)[0]).mean()
-        self.actor_optimiser.zero_grad()
+        self.actor_optimiser.zero_grad(set_to_none=True)
         actor_loss.backward()
         self.actor_optimiser.step()
+        self.critic.requires_grad_(True)
         soft_update(self.target_actor, self.actor, self.config.tau)
         soft_update(self.target_critic, self.critic, self.config.tau)
+        if not with_info:
+            return {}
         return {"critic_loss": critic_loss.item(), "actor_loss": actor_loss.item(), "q": target.mean().item()}
 
     def state_dict(self) -> dict:

@@ -1,0 +1,120 @@
+"""A training run's folder: what is in it, and writing it so that nothing is ever lost.
+
+A run folder holds ``config.json`` (the settings), ``metrics.csv`` (one row per log call),
+TensorBoard event files, ``best.pt`` and ``last.pt`` (agent checkpoints) and ``buffer.npz`` (the
+replay buffer, for resuming). The rules:
+
+* a new run never reuses a folder that holds a run: that is an error unless ``--overwrite`` says to
+  start afresh (then the old run's files are deleted first);
+* ``--resume`` checks the requested settings against the saved ones *before* writing anything, so a
+  refused resume leaves the run resumable; metrics rows logged after the checkpoint it resumes from
+  are dropped, so no row appears twice;
+* every checkpoint and buffer write goes to a temporary file that is renamed over the old one, so a
+  kill mid-save leaves the previous complete file.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from optics_twin.checkpoint_io import atomic_write
+from optics_twin.schema import BeamlineError
+
+RUN_FILES = ("config.json", "metrics.csv", "best.pt", "last.pt", "buffer.npz", "learning_curve.png")
+IDENTITY = ("beamline", "backend", "surrogate", "agent", "observe_dofs", "max_steps", "num_envs")
+"""Settings a resumed run cannot change: they define the agent, its buffer or its environment."""
+METRIC_FIELDS = [
+    "step",
+    "kind",
+    "episodes",
+    "return",
+    "success",
+    "final_wmae",
+    "beam_lost",
+    "coverage",
+    "avg_k",
+    "critic_loss",
+    "actor_loss",
+    "q",
+    "updates",
+    "seconds",
+]
+
+
+def holds_a_run(run_dir: Path) -> bool:
+    return any((run_dir / name).exists() for name in RUN_FILES)
+
+
+def prepare(run_dir: Path, config: dict, resume: bool, overwrite: bool, saved: dict | None = None) -> None:
+    """Check the folder for a new or resumed run, then write ``config.json`` (atomically, last)."""
+    if resume:
+        conflicts = {k: (saved.get(k), config.get(k)) for k in IDENTITY if saved.get(k) != config.get(k)}
+        if conflicts:
+            text = ", ".join(f"--{k.replace('_', '-')} {n!r} (the run has {o!r})" for k, (o, n) in conflicts.items())
+            raise BeamlineError(f"--resume {run_dir}: cannot change {text}; start a new run instead")
+        if not (run_dir / "last.pt").is_file() or not (run_dir / "buffer.npz").is_file():
+            raise BeamlineError(f"--resume {run_dir}: no checkpoint to resume from yet (last.pt and buffer.npz)")
+    elif holds_a_run(run_dir):
+        if not overwrite:
+            raise BeamlineError(
+                f"{run_dir} already holds a training run: continue it with --resume {run_dir}, or start afresh "
+                "there with --overwrite (which deletes it), or choose another --run-dir"
+            )
+        for name in RUN_FILES:
+            (run_dir / name).unlink(missing_ok=True)
+        shutil.rmtree(run_dir / "tensorboard", ignore_errors=True)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    atomic_write(run_dir / "config.json", lambda tmp: Path(tmp).write_text(json.dumps(config, indent=2)))
+
+
+def save_buffer(path: Path, state: dict) -> None:
+    """The replay buffer's arrays, written atomically."""
+
+    def write(tmp):
+        with open(tmp, "wb") as handle:
+            np.savez(handle, **state)
+
+    atomic_write(path, write)
+
+
+class RunLog:
+    """Metrics to ``metrics.csv`` and TensorBoard, one row per log call."""
+
+    def __init__(self, run_dir: Path, resume_step: int | None = None):
+        from torch.utils.tensorboard import SummaryWriter
+
+        self.csv_path = run_dir / "metrics.csv"
+        self.writer = SummaryWriter(str(run_dir / "tensorboard"))
+        if resume_step is not None and self.csv_path.exists():
+            self._truncate(resume_step)
+        else:
+            with open(self.csv_path, "w", newline="") as f:
+                csv.writer(f).writerow(METRIC_FIELDS)
+
+    def _truncate(self, step: int) -> None:
+        """Keep only the rows logged up to the checkpoint being resumed (and a well-formed header)."""
+        with open(self.csv_path, newline="") as f:
+            rows = [r for r in csv.DictReader(f) if r.get("step", "").isdigit() and int(r["step"]) <= step]
+
+        def write(tmp):
+            with open(tmp, "w", newline="") as f:
+                writer = csv.DictWriter(f, fieldnames=METRIC_FIELDS, extrasaction="ignore")
+                writer.writeheader()
+                writer.writerows(rows)
+
+        atomic_write(self.csv_path, write)
+
+    def log(self, step: int, kind: str, values: dict) -> None:
+        with open(self.csv_path, "a", newline="") as f:
+            csv.writer(f).writerow([step, kind] + [values.get(k, "") for k in METRIC_FIELDS[2:]])
+        for key, value in values.items():
+            if isinstance(value, int | float) and np.isfinite(value):
+                self.writer.add_scalar(f"{kind}/{key}", value, step)
+
+    def close(self) -> None:
+        self.writer.close()
