@@ -29,6 +29,7 @@ from optics_twin.beamline import load
 from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.schema import BeamlineError
 from rl.aligners import JacobianAligner, ModelAligner, PolicyAligner, run_aligner
+from rl.aligners.policy import PolicyView
 from rl.env import AlignmentTask
 
 METHODS = ("gradient", "lm-broyden", "agent")
@@ -76,7 +77,7 @@ def make_aligner(method: str, model, agent_path: str | None, machine_beamline):
 
     agent, saved = load_agent(agent_path)
     check_same_beamline(machine_beamline, saved, "agent")
-    return PolicyAligner(agent, saved["config"].get("observe_dofs", False), name=f"agent {saved['agent_kind']}")
+    return PolicyAligner(agent, PolicyView.of(saved["config"]), name=f"agent {saved['agent_kind']}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -34,6 +34,7 @@ from optics_twin.backends import make_backend
 from optics_twin.beamline import load
 from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.schema import BeamlineError
+from rl.aligners.policy import PolicyView
 from rl.baselines import METHODS, BaselineSettings, coverage_and_avg_k, run_method
 from rl.checkpoints import load_agent
 from rl.env import AlignmentTask
@@ -73,7 +74,7 @@ def agent_curves(checkpoint: str, task: AlignmentTask, pairs, max_k: int, enviro
     agent, saved = load_agent(checkpoint)
     check_same_beamline(task.backend.beamline, saved, "agent")
     with torch.no_grad():
-        result = run_episodes(agent, task, pairs, max_k, 1e-12, saved["config"].get("observe_dofs", False))
+        result = run_episodes(agent, task, pairs, max_k, 1e-12, PolicyView.of(saved["config"]))
     best = np.minimum.accumulate(result.history, axis=1)
     label = AGENT_LABELS.get(saved["agent_kind"], saved["agent_kind"])
     trained_on = environment_label(saved["config"]["backend"], saved["config"].get("surrogate"))

@@ -306,8 +306,14 @@ class BeamlineAlignVector(VectorEnv):
     def backend(self) -> Backend:
         return self.task.backend
 
+    def _new_machines(self, rows: np.ndarray) -> None:
+        """A randomised backend draws another machine for each episode that starts (docs/sim2real.md)."""
+        if hasattr(self.backend, "new_episodes"):
+            self.backend.new_episodes(rows, self.num_envs)
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        self._new_machines(np.arange(self.num_envs))
         self._dofs, self._states, self._targets = self.task.initial(self.np_random, self.num_envs, options)
         self._steps[:] = 0
         self._lost = np.zeros(self.num_envs, bool)
@@ -324,6 +330,7 @@ class BeamlineAlignVector(VectorEnv):
         self._steps += 1
         restart = self._done
         if restart.any():  # next-step autoreset of the environments that ended on the last step
+            self._new_machines(np.flatnonzero(restart))
             d, s, t = self.task.initial(self.np_random, int(restart.sum()), None)
             self._dofs[restart], self._states[restart], self._targets[restart] = d, s, t
             self._steps[restart], self._lost[restart] = 0, False

@@ -31,7 +31,7 @@ from optics_twin.backends import make_backend
 from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.schema import BeamlineError
 from rl.aligners.base import EpisodeResult, run_aligner
-from rl.aligners.policy import PolicyAligner
+from rl.aligners.policy import PolicyAligner, PolicyView
 from rl.env import AlignmentTask
 
 EvaluationResult = EpisodeResult  # the name the rest of the code and the tests know
@@ -47,9 +47,10 @@ def evaluation_pairs(task: AlignmentTask, episodes: int, seed: int):
     return task.initial(np.random.default_rng(seed), episodes, None)
 
 
-def run_episodes(agent, task: AlignmentTask, pairs, max_steps: int, epsilon: float, observe_dofs: bool):
-    """Run the agent's deterministic policy on every pair at once (see :func:`rl.aligners.run_aligner`)."""
-    return run_aligner(PolicyAligner(agent, observe_dofs), task, pairs, max_steps, epsilon)
+def run_episodes(agent, task: AlignmentTask, pairs, max_steps: int, epsilon: float, view=False):
+    """Run the agent's deterministic policy on every pair at once (see :func:`rl.aligners.run_aligner`);
+    ``view`` is its :class:`~rl.aligners.policy.PolicyView` (or the old ``observe_dofs`` flag)."""
+    return run_aligner(PolicyAligner(agent, view), task, pairs, max_steps, epsilon)
 
 
 def write_episodes(path: str | Path, result: EvaluationResult) -> None:
@@ -102,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
                 evaluation_pairs(task, args.episodes, args.seed),
                 args.max_steps,
                 args.epsilon,
-                config.get("observe_dofs", False),
+                PolicyView.of(config),
             )
     except BeamlineError as error:
         print(f"error: {error}", file=sys.stderr)

@@ -26,7 +26,17 @@ from optics_twin.checkpoint_io import atomic_write
 from optics_twin.schema import BeamlineError
 
 RUN_FILES = ("config.json", "metrics.csv", "best.pt", "last.pt", "buffer.npz", "learning_curve.png")
-IDENTITY = ("beamline", "backend", "surrogate", "agent", "observe_dofs", "max_steps", "num_envs")
+IDENTITY = (
+    "beamline",
+    "backend",
+    "surrogate",
+    "agent",
+    "observe_dofs",
+    "observe_moves",
+    "randomize",
+    "max_steps",
+    "num_envs",
+)
 """Settings a resumed run cannot change: they define the agent, its buffer or its environment."""
 METRIC_FIELDS = [
     "step",

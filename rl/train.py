@@ -31,12 +31,13 @@ import torch
 from tqdm import tqdm
 
 from optics_twin import cli
+from optics_twin.backends import make_backend
 from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.schema import BeamlineError
 from rl import checkpoints, run_folder
 from rl.agents import ACTORS, DDPG, DDPGConfig, HindsightBuffer
-from rl.aligners.policy import policy_input
-from rl.env import BeamlineAlignVector
+from rl.aligners.policy import PolicyView
+from rl.env import AlignmentTask, BeamlineAlignVector
 from rl.evaluate import evaluation_pairs, run_episodes
 
 
@@ -53,6 +54,8 @@ class TrainConfig:
     max_steps: int = 50  # training episode length
     epsilon: float = 0.05  # training success threshold, mm
     observe_dofs: bool = False  # give the actor the DOF positions too (the paper's input is [s_t; s_e])
+    observe_moves: bool = False  # ... and/or the moves since the episode began (docs/sim2real.md)
+    randomize: str | None = None  # a domain-randomisation spec (YAML): every episode another machine
     her_ratio: float = 0.8
     buffer_episodes: int = 20_000
     learning_starts: int = 2_000  # transitions collected before the first update
@@ -84,18 +87,27 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
     rng = np.random.default_rng(config.seed)
 
     # --- environments: N copies stepped as one batched backend call -------------------------------
+    backend = config.backend
+    if config.randomize:  # every episode a different machine around the beamline file, traced as one batch
+        from optics_twin.beamline import load
+        from optics_twin.randomize import RandomizationSpec, RandomizedBackend
+
+        backend = RandomizedBackend(load(config.beamline), RandomizationSpec.read(config.randomize), seed=config.seed)
     envs = BeamlineAlignVector(
         num_envs=config.num_envs,
         beamline=config.beamline,
-        backend=config.backend,
+        backend=backend,
         surrogate=config.surrogate,
         epsilon=config.epsilon,
         max_steps=config.max_steps,
         device=config.device,
     )
     task, beamline = envs.task, envs.beamline
+    if config.randomize:  # evaluate on the machine the randomisation is centred on
+        task = AlignmentTask(make_backend("raytrace", beamline), epsilon=config.epsilon, max_steps=config.max_steps)
     n_dofs = task.n_dofs
-    state_dim = 4 + (n_dofs if config.observe_dofs else 0)
+    view = PolicyView.of(asdict(config))
+    state_dim = view.state_dim(n_dofs)
     eval_pairs = evaluation_pairs(task, config.eval_episodes, config.eval_seed)
 
     agent = DDPG(config.agent, state_dim + 4, n_dofs, config.ddpg, device=config.device)
@@ -121,8 +133,10 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
             return run_dir
     log = run_folder.RunLog(run_dir, resume_step=step if resume else None)
 
+    start_norm = np.zeros((config.num_envs, n_dofs), np.float32)  # where each episode's motors started
+
     def policy_state(obs):
-        return obs["observation"] if config.observe_dofs else obs["achieved_goal"]
+        return view.features(obs["achieved_goal"], obs["observation"][:, 4:], start_norm)
 
     def save(name: str, evaluation: dict) -> None:
         extra = {
@@ -144,14 +158,16 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
 
     def evaluate() -> dict:
         tqdm.write(f"step {step}: evaluating on {len(eval_pairs[0])} fixed pairs ...")
-        result = run_episodes(agent, task, eval_pairs, config.eval_max_steps, config.eval_epsilon, config.observe_dofs)
+        result = run_episodes(agent, task, eval_pairs, config.eval_max_steps, config.eval_epsilon, view)
         return result.summary()
 
     # --- per-environment episode under construction ----------------------------------------------
     obs, _ = envs.reset(seed=int(rng.integers(2**31)))
+    start_norm[:] = obs["observation"][:, 4:]
     current = [None] * config.num_envs
 
     def start(i, obs):
+        start_norm[i] = obs["observation"][i, 4:]
         current[i] = {
             "states": [policy_state(obs)[i]],
             "achieved": [obs["achieved_goal"][i]],
@@ -174,9 +190,7 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
         while step < config.total_steps:
             # --- act: the actor with Gaussian exploration noise (untrained during the warm-up, as in the
             # paper's code: uniform random moves of up to half a range would lose the beam at once) ------
-            x = policy_input(
-                policy_state(obs)[:, :4], policy_state(obs)[:, 4:], obs["desired_goal"], config.observe_dofs
-            )
+            x = np.concatenate([policy_state(obs), obs["desired_goal"]], axis=1)
             actions, _ = agent.act(x, rng, noise=True)
             next_obs, rewards, terminated, truncated, info = envs.step(actions)
 
@@ -322,6 +336,11 @@ OPTIONS = {  # option: (type that checks its range, help with its unit)
     "max_steps": (cli.positive_int, "training episode length, steps"),
     "epsilon": (cli.positive_float, "training success threshold on WMAE, mm"),
     "observe_dofs": (None, "give the actor the motor positions too (the paper's input is [s_t; s_e])"),
+    "observe_moves": (None, "give the actor the moves since the episode began (what encoders report)"),
+    "randomize": (
+        cli.existing_file,
+        "domain-randomisation spec (YAML; docs/sim2real.md): each episode another machine",
+    ),
     "her_ratio": (cli.probability, "fraction of sampled transitions relabelled with a future goal"),
     "buffer_episodes": (cli.positive_int, "episodes the replay buffer holds"),
     "learning_starts": (cli.nonnegative_int, "transitions collected before the first update"),

@@ -1,7 +1,8 @@
-"""Record one alignment episode of a trained agent in Rerun, step by step.
+"""Record one alignment episode in Rerun, step by step: a trained agent's or the model-based aligner's.
 
     python -m viz.episode CHECKPOINT --beamline beamlines/system1.yaml --save episode.rrd
     python -m viz.episode CHECKPOINT --rerun --seed 3 --max-steps 10 --epsilon 0.05
+    python -m viz.episode --method gradient --beamline beamlines/system1.yaml --save gradient.rrd
 
 On the ``step`` timeline: the mirrors at their current poses, the rays (always traced, whatever
 backend the agent was trained on, since only the tracer has rays), the detector hits with the spot and
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import sys
 
+import numpy as np
 import rerun as rr
 
 from optics_twin import cli
@@ -22,7 +24,6 @@ from optics_twin.backends import RaytraceBackend
 from optics_twin.beamline import load
 from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.schema import BeamlineError
-from rl.aligners.policy import policy_input
 from rl.checkpoints import load_agent
 from rl.env import AlignmentTask, wmae
 from rl.evaluate import evaluation_pairs
@@ -31,23 +32,51 @@ from viz.rerun_log import close_recording, log_beamline, log_detector, log_rays,
 STATE_NAMES = ("cx", "cy", "a", "b")
 
 
+def make_aligner(checkpoint, beamline, method: str = "agent"):
+    """The aligner to record: a trained agent (``checkpoint``) or a model-based one using ``beamline``."""
+    from rl.aligners import JacobianAligner, ModelAligner, PolicyAligner
+    from rl.aligners.policy import PolicyView
+
+    if method == "gradient":
+        return ModelAligner(beamline)
+    if method == "lm-broyden":
+        return JacobianAligner(beamline)
+    if checkpoint is None:
+        raise BeamlineError("recording an agent needs its CHECKPOINT (or --method gradient)")
+    agent, saved = load_agent(checkpoint)
+    check_same_beamline(beamline, saved, "agent")
+    return PolicyAligner(agent, PolicyView.of(saved["config"]), name=f"agent {saved['agent_kind']}")
+
+
 def record_episode(
-    checkpoint, beamline_path=None, seed=0, max_steps=10, epsilon=0.05, save=None, spawn=False, max_rays=150
+    checkpoint,
+    beamline_path=None,
+    seed=0,
+    max_steps=10,
+    epsilon=0.05,
+    save=None,
+    spawn=False,
+    max_rays=150,
+    method: str = "agent",
 ) -> dict:
     """Run and record one episode; return its outcome and how many steps were logged."""
-    agent, saved = load_agent(checkpoint)
-    beamline = load(beamline_path or saved["config"]["beamline"])
-    check_same_beamline(beamline, saved, "agent")
+    if beamline_path is None:
+        if checkpoint is None:
+            raise BeamlineError("give --beamline (or an agent CHECKPOINT, whose beamline is used)")
+        beamline_path = load_agent(checkpoint)[1]["config"]["beamline"]
+    beamline = load(beamline_path)
+    aligner = make_aligner(checkpoint, beamline, method)
     task = AlignmentTask(RaytraceBackend(beamline), epsilon=epsilon, max_steps=max_steps)
     dofs, states, targets = (a[0] for a in evaluation_pairs(task, 1, seed))
-    observe_dofs = saved["config"].get("observe_dofs", False)
+    aligner.reset(task, dofs[None].copy(), states[None].copy(), targets[None].copy())
     rec = open_recording(f"episode-{beamline.name}-{seed}", save=save, spawn=spawn, episode=True)
     rec.log("metrics/wmae", rr.SeriesLines(names="WMAE", colors=(255, 200, 60)), static=True)
     rec.log("metrics/epsilon", rr.SeriesLines(names="epsilon", colors=(160, 160, 160)), static=True)
     for name in STATE_NAMES:
         rec.log(f"target/{name}", rr.SeriesLines(names=f"target {name}", widths=1.0), static=True)
     log_beamline(rec, beamline, dofs, static=True)
-    outcome = {"success": False, "lost": False, "steps": 0}
+    outcome = {"success": False, "lost": False, "steps": 0, "method": aligner.name}
+    active = np.ones(1, bool)
     for k in range(max_steps + 1):
         rec.set_time("step", sequence=k)
         spot = beamline.spot(dofs[None], paths=True)
@@ -66,6 +95,8 @@ def record_episode(
         for name, value in zip(beamline.dof_names, dofs, strict=True):
             rec.log(f"dofs/{name}", rr.Scalars(float(value)))
         outcome["steps"] = k
+        if k > 0:
+            aligner.observe(active, dofs[None].copy(), spot.stats.state.numpy(), spot.stats.valid.numpy())
         if not valid:
             outcome["lost"] = True
             break
@@ -74,8 +105,8 @@ def record_episode(
             break
         if k == max_steps:
             break
-        x = policy_input(spot.stats.state.numpy(), task.normalised(dofs[None]), targets[None], observe_dofs)
-        action, weights = agent.act(x)
+        action = aligner.propose(active)
+        weights = getattr(aligner, "last_attention", None)
         if weights is not None:
             rec.log("attention", rr.BarChart(weights[0]))
         dofs = task.move(dofs[None], action)[0][0]
@@ -86,7 +117,13 @@ def record_episode(
 def build_parser() -> cli.Parser:
     """The command-line parser (also used by the docs tests to check every documented command)."""
     parser = cli.Parser(prog="python -m viz.episode", description=__doc__.split("\n\n")[0])
-    parser.add_argument("checkpoint", help="agent checkpoint (.pt)")
+    parser.add_argument("checkpoint", nargs="?", help="agent checkpoint (.pt); not needed with --method gradient")
+    parser.add_argument(
+        "--method",
+        choices=["agent", "gradient", "lm-broyden"],
+        default="agent",
+        help="record the agent, or a model-based aligner using the beamline as its model",
+    )
     parser.add_argument("--beamline", help="beamline YAML (default: the checkpoint's; must have the same physics)")
     parser.add_argument("--seed", type=cli.seed, default=0, help="seed of the (initial, target) pair")
     parser.add_argument("--max-steps", type=cli.positive_int, default=10, help="steps before the episode stops")
@@ -112,6 +149,7 @@ def main(argv=None) -> int:
             save=args.save,
             spawn=args.rerun and not args.save,
             max_rays=args.max_rays,
+            method=args.method,
         )
     except BeamlineError as error:
         print(f"error: {error}", file=sys.stderr)

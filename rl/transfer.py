@@ -1,0 +1,291 @@
+"""Sim-to-real, measured so that nothing can leak: agents trained on twins, judged on a machine they never saw.
+
+    python -m rl.transfer prepare --system system1          # split, machine stand-in, calibrated twin
+    python -m rl.transfer matrix --system system1 --agents nominal=checkpoints/agents/system1-attention-42.pt \\
+        calibrated=runs/transfer-system1-calibrated/best.pt
+    python -m rl.transfer matrix --system system1 --quick     # small, for CI
+
+The protocol (docs/sim2real.md). Each ``../shared/reference/<system>_zemax.npz`` is split once, by a
+fixed seed, into a *calibration part* (``--calibration-samples``, 300 by default: what a user would
+measure in an hour) and a *machine part* (the rest). The **machine stand-in** is the paper's MLP
+fitted to the machine part only (its own held-out error is reported: a judge noisier than epsilon is
+no judge); no training and no calibration ever sees the machine part. The **calibrated twin** is the
+drawing calibrated on the calibration part only. ``prepare`` writes both
+(``checkpoints/surrogates/<system>_machine.pt``, ``beamlines/<system>_calibrated_<N>.yaml``).
+
+``matrix`` evaluates agents (rows: where they trained) in three environments (columns: the nominal
+twin, the calibrated twin, the machine stand-in) on the same seeded (initial, target) pairs per
+column, and reports per cell: coverage and avg(k) at epsilon 0.05 and 0.1 within max(k) 10 and 50
+(the paper's first-hit metric), coverage when the spot must also *stay* within epsilon for three
+consecutive readings, and the fraction of episodes that lost the beam. Markdown, CSV and a plot go to
+``results/transfer/<system>/`` (or ``--out``).
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from optics_twin import cli
+from optics_twin.backends import RaytraceBackend, SurrogateBackend
+from optics_twin.beamline import load
+from optics_twin.reference import Dataset, read_dataset
+from optics_twin.schema import BeamlineError
+from rl.aligners.policy import PolicyView
+from rl.checkpoints import load_agent
+from rl.env import AlignmentTask
+from rl.evaluate import evaluation_pairs, run_episodes
+
+SPLIT_SEED = 20261214
+EPSILONS = (0.05, 0.1)
+MAX_KS = (10, 50)
+HOLD = 3  # readings in a row within epsilon for "held"
+REFERENCE = Path(__file__).resolve().parents[1].parent / "shared" / "reference"
+
+
+def split_indices(n: int, calibration_samples: int, seed: int = SPLIT_SEED) -> tuple[np.ndarray, np.ndarray]:
+    """The one split: (calibration part, machine part) indices, disjoint, covering all ``n`` samples."""
+    if not 0 < calibration_samples < n:
+        raise BeamlineError(f"--calibration-samples {calibration_samples}: must be between 1 and {n - 1}")
+    order = np.random.default_rng(seed).permutation(n)
+    return np.sort(order[:calibration_samples]), np.sort(order[calibration_samples:])
+
+
+def subset(data: Dataset, rows: np.ndarray, label: str) -> Dataset:
+    digest = hashlib.sha256(data.sha256.encode() + rows.tobytes()).hexdigest()
+    return Dataset(
+        f"{data.path} [{label}]", digest, data.convention, data.dofs[rows], data.states[rows], data.valid[rows]
+    )
+
+
+@dataclass
+class Paths:
+    system: str
+    calibration_samples: int
+
+    @property
+    def beamline(self) -> Path:
+        return Path("beamlines") / f"{self.system}.yaml"
+
+    @property
+    def calibrated(self) -> Path:
+        return Path("beamlines") / f"{self.system}_calibrated_{self.calibration_samples}.yaml"
+
+    @property
+    def machine(self) -> Path:
+        return Path("checkpoints") / "surrogates" / f"{self.system}_machine.pt"
+
+    @property
+    def data(self) -> Path:
+        return REFERENCE / f"{self.system}_zemax.npz"
+
+
+def prepare(paths: Paths, seed: int = 0, quick: bool = False) -> dict:
+    """Split the reference data, fit the machine stand-in on the machine part and calibrate the drawing on
+    the calibration part; write both and return what was measured."""
+    from optics_twin.calibrate import FitSettings, calibrate, save
+    from optics_twin.checkpoint_io import save_checkpoint
+    from optics_twin.surrogate import FitConfig
+    from optics_twin.surrogate import fit as fit_surrogate
+
+    beamline = load(paths.beamline)
+    data = read_dataset(paths.data, beamline)
+    calibration_rows, machine_rows = split_indices(len(data.dofs), paths.calibration_samples)
+    machine = subset(data, machine_rows, f"machine part of split {SPLIT_SEED}")
+    config = FitConfig(seed=seed, epochs=50 if quick else 1000)
+    source = {"kind": "data", "path": machine.path, "sha256": machine.sha256, "samples": len(machine_rows)}
+    checkpoint = fit_surrogate(machine.dofs, machine.states, machine.valid, beamline, config, source)
+    save_checkpoint(paths.machine, checkpoint)
+    part = subset(data, calibration_rows, f"calibration part of split {SPLIT_SEED}")
+    settings = FitSettings(seed=seed, iterations=6 if quick else 40, restarts=0 if quick else 3)
+    result = calibrate(beamline, part, holdout=0.0, seed=seed, settings=settings, show_progress=not quick)
+    save(result, paths.calibrated)
+    return {"machine_heldout_wmae": checkpoint["report"]["wmae_mean"], "machine_report": checkpoint["report"]}
+
+
+@dataclass
+class Column:
+    name: str
+    task: AlignmentTask
+
+
+def columns(paths: Paths, max_k: int) -> list[Column]:
+    nominal = load(paths.beamline)
+    calibrated = load(paths.calibrated)
+    machine = SurrogateBackend(nominal, paths.machine)
+    return [
+        Column("nominal twin", AlignmentTask(RaytraceBackend(nominal), max_steps=max_k)),
+        Column("calibrated twin", AlignmentTask(RaytraceBackend(calibrated), max_steps=max_k)),
+        Column("machine stand-in", AlignmentTask(machine, max_steps=max_k)),
+    ]
+
+
+def cell_metrics(history: np.ndarray, lost: np.ndarray) -> dict:
+    """Paper metrics (first hit), 'held' coverage and beam loss from WMAE histories (n, K + 1)."""
+    out = {"beam_lost": float(lost.mean())}
+    for eps in EPSILONS:
+        within = history <= eps
+        for k in MAX_KS:
+            reached = within[:, : k + 1]
+            hit = reached.any(1)
+            first = np.where(hit, reached.argmax(1), k)
+            run = np.ones_like(within[:, : k + 1], dtype=int)
+            for shift in range(1, HOLD):
+                shifted = np.zeros_like(within[:, : k + 1])
+                shifted[:, : k + 1 - shift] = within[:, shift : k + 1]
+                run &= shifted
+            held = (within[:, : k + 1] & run.astype(bool)).any(1)
+            out[f"coverage_eps{eps}_k{k}"] = float(hit.mean())
+            out[f"avg_k_eps{eps}_k{k}"] = float(first.mean())
+            out[f"held_eps{eps}_k{k}"] = float(held.mean())
+    return out
+
+
+def evaluate_agent(checkpoint: str, column: Column, pairs, max_k: int) -> dict:
+    agent, saved = load_agent(checkpoint)
+    if saved["dof_names"] != column.task.backend.beamline.dof_names:
+        raise BeamlineError(f"{checkpoint}: its DOFs are not {column.name}'s")
+    with torch.no_grad():
+        result = run_episodes(agent, column.task, pairs, max_k, 1e-12, PolicyView.of(saved["config"]))
+    return cell_metrics(result.history, result.lost)
+
+
+def markdown(rows: list[dict], system: str, pairs: int, seeds: list[int]) -> str:
+    lines = [
+        f"### {system}: where the agent trained (rows) against where it is evaluated (columns)",
+        "",
+        f"{pairs} seeded (initial, target) pairs per column and seed, seeds {seeds}; each cell: coverage / avg(k) "
+        "at epsilon 0.05 and 0.1 within max(k) 10 (the paper's first-hit metric), then within 50, then "
+        f"'held' (within epsilon for {HOLD} consecutive readings, max(k) 10) and the beam-lost fraction.",
+        "",
+    ]
+    environments = list(dict.fromkeys(r["environment"] for r in rows))
+    lines += ["| trained on | " + " | ".join(environments) + " |", "|---|" + "---|" * len(environments)]
+    for agent in dict.fromkeys(r["agent"] for r in rows):
+        cells = []
+        for env in environments:
+            r = next(x for x in rows if x["agent"] == agent and x["environment"] == env)
+            cells.append(
+                f"eps 0.05: **{r['coverage_eps0.05_k10']:.3f}** / {r['avg_k_eps0.05_k10']:.2f}, "
+                f"eps 0.1: **{r['coverage_eps0.1_k10']:.3f}** / {r['avg_k_eps0.1_k10']:.2f}<br>"
+                f"k 50: {r['coverage_eps0.05_k50']:.3f}, {r['coverage_eps0.1_k50']:.3f}<br>"
+                f"held: {r['held_eps0.05_k10']:.3f}, {r['held_eps0.1_k10']:.3f}; lost {100 * r['beam_lost']:.1f} %"
+            )
+        lines.append(f"| {agent} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def plot(rows: list[dict], path: Path, system: str) -> None:
+    from matplotlib.figure import Figure
+
+    environments = list(dict.fromkeys(r["environment"] for r in rows))
+    agents = list(dict.fromkeys(r["agent"] for r in rows))
+    fig = Figure(figsize=(10, 3.8))
+    axes = fig.subplots(1, len(EPSILONS), sharey=True)
+    width = 0.8 / len(agents)
+    for ax, eps in zip(axes, EPSILONS, strict=True):
+        for j, agent in enumerate(agents):
+            values = [
+                next(r for r in rows if r["agent"] == agent and r["environment"] == e)[f"coverage_eps{eps}_k10"]
+                for e in environments
+            ]
+            ax.bar(np.arange(len(environments)) + j * width, values, width, label=agent)
+        ax.set_xticks(np.arange(len(environments)) + 0.4 - width / 2, environments)
+        ax.set_title(f"{system}: coverage, epsilon {eps} mm, max(k) 10")
+        ax.set_ylim(0, 1)
+        ax.grid(alpha=0.3, axis="y")
+    axes[0].set_ylabel("coverage")
+    axes[-1].legend(fontsize=7, title="trained on")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def build_parser() -> cli.Parser:
+    """The command-line parser (also used by the docs tests to check every documented command)."""
+    parser = cli.Parser(prog="python -m rl.transfer", description=__doc__.split("\n\n")[0])
+    parser.add_argument("command", choices=["prepare", "matrix"], help="make the machine and twin, or evaluate")
+    parser.add_argument("--system", choices=["system1", "system2"], default="system1", help="which beamline")
+    parser.add_argument("--calibration-samples", type=cli.at_least(10), default=300, help="samples a user measures")
+    parser.add_argument("--agents", nargs="*", default=[], metavar="LABEL=CKPT", help="rows: label=checkpoint")
+    parser.add_argument("--pairs", type=cli.positive_int, default=500, help="(initial, target) pairs per seed")
+    parser.add_argument("--seeds", type=cli.seed, nargs="+", default=[0], help="seeds of the pairs")
+    parser.add_argument("--max-k", type=cli.positive_int, default=max(MAX_KS), help="steps per episode")
+    parser.add_argument("--out", type=cli.output_folder, help="output folder (default results/transfer/<system>)")
+    parser.add_argument("--quick", action="store_true", help="tiny settings for CI")
+    parser.add_argument("--seed", type=cli.seed, default=0, help="seed of the fits in prepare")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    paths = Paths(args.system, args.calibration_samples)
+    started = time.perf_counter()
+    try:
+        if not paths.data.is_file():
+            raise BeamlineError(f"{paths.data}: the reference data is not there (../shared/reference)")
+        if args.command == "prepare":
+            report = prepare(paths, args.seed, args.quick)
+            print(
+                f"machine stand-in {paths.machine}: held-out WMAE on machine samples "
+                f"{report['machine_heldout_wmae']:.4f} mm"
+            )
+            print(f"calibrated twin {paths.calibrated} (on the {args.calibration_samples}-sample calibration part)")
+            return 0
+        agents = dict(item.split("=", 1) for item in args.agents) if args.agents else {}
+        if any(not Path(p).is_file() for p in agents.values()):
+            raise BeamlineError(f"--agents: no such checkpoint among {list(agents.values())}")
+        pairs_n = 8 if args.quick else args.pairs
+        rows = []
+        for column in columns(paths, args.max_k):
+            for seed in args.seeds:
+                pairs = evaluation_pairs(column.task, pairs_n, seed)
+                for label, checkpoint in agents.items():
+                    metrics = evaluate_agent(checkpoint, column, pairs, args.max_k)
+                    rows.append({"agent": label, "environment": column.name, "seed": seed, **metrics})
+        rows = average_seeds(rows)
+    except BeamlineError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    out = Path(args.out or f"results/transfer/{args.system}")
+    out.mkdir(parents=True, exist_ok=True)
+    if rows:
+        with open(out / "matrix.csv", "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+        (out / "matrix.md").write_text(markdown(rows, args.system, pairs_n, args.seeds))
+        plot(rows, out / "matrix.png", args.system)
+        print((out / "matrix.md").read_text())
+    command = "python -m rl.transfer " + " ".join(argv if argv is not None else sys.argv[1:])
+    (out / "command.txt").write_text(f"{command}\n# {time.perf_counter() - started:.0f} s\n")
+    return 0
+
+
+def average_seeds(rows: list[dict]) -> list[dict]:
+    """One row per (agent, environment): the mean over seeds of every metric."""
+    merged = {}
+    for r in rows:
+        merged.setdefault((r["agent"], r["environment"]), []).append(r)
+    out = []
+    for (agent, env), group in merged.items():
+        keys = [k for k in group[0] if k not in ("agent", "environment", "seed")]
+        out.append(
+            {
+                "agent": agent,
+                "environment": env,
+                "seeds": len(group),
+                **{k: float(np.mean([g[k] for g in group])) for k in keys},
+            }
+        )
+    return out
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,76 @@
+"""Domain randomisation: every randomised number really moves the traced spot (a randomisation that
+silently does nothing is the classic bug), draws are seeded, and the environment gives every episode
+its own machine."""
+
+import numpy as np
+import pytest
+
+import optics_twin
+from optics_twin.randomize import RandomizationSpec, RandomizedBackend, RandomizedBeamline
+from optics_twin.schema import BeamlineError
+from rl.env import BeamlineAlignVector
+from tests.conftest import REPO
+
+SPEC = REPO / "beamlines" / "randomization.yaml"
+
+
+@pytest.mark.parametrize("system", ["system1", "system2"])
+def test_every_randomised_number_moves_the_spot(system):
+    beamline = optics_twin.load(REPO / "beamlines" / f"{system}.yaml")
+    randomized = RandomizedBeamline(beamline, RandomizationSpec.read(SPEC), n_rays=256)
+    low, high = beamline.dof_bounds
+    dofs = np.random.default_rng(0).uniform(0.3 * low, 0.3 * high, (6, len(low)))
+    base, valid = randomized.state(dofs, np.zeros((6, randomized.model.size)))
+    assert valid.all()
+    still = []
+    for i, name in enumerate(randomized.model.names):
+        if randomized.scale[i] == 0:
+            continue
+        theta = np.zeros((6, randomized.model.size))
+        theta[:, i] = 3 * randomized.scale[i]  # a three-sigma draw of this number alone
+        moved, _ = randomized.state(dofs, theta)
+        if np.abs(moved - base).max() < 1e-7:
+            still.append(name)
+    # numbers with no effect at all are physics, not bugs: translations of a flat mirror in its own
+    # plane, rotation of a plane or a sphere about its normal, a source moved along its beam
+    harmless = ("pose.fold.x", "pose.fold.tilt_z", "source.position", "tilt_z", "pose.m2.x", "pose.m3.x")
+    unexplained = [n for n in still if not any(h in n for h in harmless)]
+    assert not unexplained, unexplained
+    assert len(randomized.randomised) > 0.8 * randomized.model.size
+
+
+def test_draws_are_seeded_and_noise_is_per_reading():
+    beamline = optics_twin.load(REPO / "beamlines" / "system1.yaml")
+    a = RandomizedBackend(beamline, RandomizationSpec.read(SPEC), seed=3, n_rays=128)
+    b = RandomizedBackend(beamline, RandomizationSpec.read(SPEC), seed=3, n_rays=128)
+    a.new_episodes(np.arange(4), 4)
+    b.new_episodes(np.arange(4), 4)
+    assert np.array_equal(a.configurations, b.configurations)
+    dofs = np.zeros((4, 12))
+    first, second = a.state(dofs)[0], a.state(dofs)[0]
+    assert 0 < np.abs(first - second).max() < 0.05  # the same machine read twice: only the camera's jitter
+
+
+def test_each_environment_gets_its_own_machine_each_episode():
+    beamline = optics_twin.load(REPO / "beamlines" / "system1.yaml")
+    backend = RandomizedBackend(beamline, RandomizationSpec.parse({"poses": {"tilt": 0.02}}), seed=0, n_rays=128)
+    envs = BeamlineAlignVector(num_envs=3, beamline=beamline, backend=backend, max_steps=2)
+    envs.reset(seed=0)
+    first = backend.configurations.copy()
+    assert len({tuple(row) for row in first}) == 3
+    for _ in range(4):  # episodes of two steps end and restart: new machines for them
+        envs.step(np.zeros((3, 12)))
+    assert not np.allclose(backend.configurations, first)
+
+
+@pytest.mark.parametrize(
+    "raw, text",
+    [
+        ({"posez": {}}, "unknown group"),
+        ({"poses": {"tilt": -1}}, "finite width"),
+        ({"readout": {"noise": [1]}}, "4 finite"),
+    ],
+)
+def test_bad_specs_are_named(raw, text):
+    with pytest.raises(BeamlineError, match=text):
+        RandomizationSpec.parse(raw, "spec.yaml")
