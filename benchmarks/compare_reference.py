@@ -7,12 +7,14 @@
 Draws random DOF vectors uniformly inside the YAML's ranges (seeded), traces them, and prints beside
 the reference data: the spread of each state component (mm) over beam-arrived samples, the fraction
 with the beam lost, and the slope of a least-squares plane of cx and cy in every DOF (mm per mm, mm
-per degree), fitted the same way to both. Without the reference file it prints the twin's side only.
+per degree), fitted the same way to both. Without the reference file it prints the twin's side only;
+a reference file that is given but missing is an error (exit 2).
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -52,15 +54,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv=None) -> None:
+def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    if args.reference and not Path(args.reference).is_file():
+        print(f"error: {args.reference}: no such reference file", file=sys.stderr)
+        return 2
 
     beamline = optics_twin.load(args.beamline)
     low, high = beamline.dof_bounds
     dofs = np.random.default_rng(args.seed).uniform(low, high, size=(args.samples, len(low)))
     states, valid = beamline.state(dofs)
     sides = {"twin": (dofs, states, valid)}
-    if args.reference and Path(args.reference).exists():
+    if args.reference:
         sides["reference"] = load_dataset(args.reference, beamline, args.convention)
 
     for label, (_, s, v) in sides.items():
@@ -75,7 +80,8 @@ def main(argv=None) -> None:
         print(f"{name:>16}  {cells}")
     cells = "  ".join(f"{fits[label][k][1]:14.4f}" for k in (0, 1) for label in sides)
     print(f"{'R^2':>16}  {cells}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

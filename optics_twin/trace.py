@@ -10,6 +10,7 @@ Options (lengths mm, angles degrees):
   --save FILE.rrd             write them to a Rerun recording instead (``rerun FILE.rrd`` opens it)
   --max-rays N                rays drawn in the recording (default 200)
   --float32, --device         precision and torch device
+  --sensitivity               how every adjustable DOF moves the state there (mm/mm, mm/deg)
 
 Exit status: 0 on success (a lost beam is a result, reported as such), 2 on a bad file or option.
 """
@@ -62,6 +63,7 @@ def spot_report(
         ),
         "rays": {"launched": spot.launched, "arrived": arrived, "min_for_spot": beamline.min_arrived(spot.launched)},
         "lost": {name: int(count[0]) for name, count in spot.lost.items()},
+        "lost_why": spot.result.lost_reasons(beamline.element_names),
         "beam_lost": not valid,
         "units": {"length": "mm", "angle": "deg"},
     }
@@ -92,7 +94,8 @@ def _print_table(report: dict) -> None:
     table.add_row("rays arrived", f"{rays['arrived']} / {rays['launched']}", "")
     for name, count in report["lost"].items():
         if count:
-            table.add_row(f"lost at {name}", str(count), "rays")
+            why = ", ".join(f"{n} {reason}" for reason, n in report.get("lost_why", {}).get(name, {}).items())
+            table.add_row(f"lost at {name}", f"{count} ({why})" if why else str(count), "rays")
     console.print(table)
 
 
@@ -120,13 +123,78 @@ def build_parser() -> argparse.ArgumentParser:
         "--save", type=cli.output_file, metavar="FILE.rrd", help="write a Rerun recording (never spawns a viewer)"
     )
     parser.add_argument("--max-rays", type=cli.positive_int, default=200, help="rays drawn in the recording")
+    parser.add_argument(
+        "--frame",
+        type=cli.output_file,
+        metavar="FILE",
+        help="write the simulated camera image (default camera noise): .png, .tiff or .npy (12-bit counts)",
+    )
+    parser.add_argument(
+        "--sensitivity",
+        action="store_true",
+        help="print how every adjustable DOF moves the state (mm per mm or per degree) at this configuration",
+    )
     return parser
+
+
+def write_frame(beamline: Beamline, settings: dict[str, float], path: str, seed: int | None = None) -> None:
+    """The camera image of this configuration (optics_twin.camera, default noise) as PNG, TIFF or .npy."""
+    import numpy as np
+
+    from optics_twin.camera import CameraModel, Grid, render
+
+    if not beamline.spec.detector.pixels:
+        raise BeamlineError(f"{beamline.path}: detector, field 'pixels': needed for a camera frame")
+    spot = beamline.spot(offsets=beamline.offsets_from_settings(settings))
+    arrived = spot.result.arrived[0].numpy()
+    grid = Grid(beamline.detector.width, beamline.detector.height, *beamline.spec.detector.pixels)
+    image = render(
+        spot.result.u[0].numpy()[arrived],
+        spot.result.v[0].numpy()[arrived],
+        grid,
+        CameraModel.default(),
+        np.random.default_rng(seed),
+        launched=spot.launched,
+    )
+    if path.endswith(".npy"):
+        np.save(path, image.astype(np.uint16))
+    elif path.lower().endswith((".png", ".tif", ".tiff")):
+        import matplotlib.image
+
+        matplotlib.image.imsave(path, image[::-1], cmap="gray", vmin=0, vmax=4095, origin="upper")
+    else:
+        raise BeamlineError(f"--frame {path}: give a .png, .tiff or .npy file")
+
+
+def sensitivity(beamline: Beamline, settings: dict[str, float]) -> dict:
+    """d state / d DOF (mm per mm, mm per degree) of every adjustable DOF, by autograd, at ``settings``."""
+    offsets = beamline.offsets_from_settings(settings)
+    dofs = torch.zeros(1, len(beamline.dofs), dtype=torch.float64, requires_grad=True)
+    stats = beamline.spot(dofs, offsets=offsets).stats
+    if not bool(stats.valid[0]):
+        raise BeamlineError(f"{beamline.path}: the beam is lost at this configuration: no sensitivities")
+    rows = [torch.autograd.grad(stats.state[0, c], dofs, retain_graph=c < 3)[0][0] for c in range(4)]
+    jac = torch.stack(rows).numpy()
+    return {
+        d.name: {"unit": f"mm/{d.unit}", **dict(zip(("cx", "cy", "a", "b"), jac[:, j].tolist(), strict=True))}
+        for j, d in enumerate(beamline.dofs)
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         beamline = load(args.beamline)
+        if args.sensitivity:
+            table = sensitivity(beamline, parse_settings(args.settings))
+            if args.json:
+                print(json.dumps(table))
+            else:
+                print(f"{beamline.name}: how each DOF moves the state at this configuration")
+                print(f"{'dof':>14} {'unit':>8} {'cx':>9} {'cy':>9} {'a':>9} {'b':>9}")
+                for name, row in table.items():
+                    print(f"{name:>14} {row['unit']:>8} " + " ".join(f"{row[k]:+9.4f}" for k in ("cx", "cy", "a", "b")))
+            return 0
         report = spot_report(
             beamline,
             parse_settings(args.settings),
@@ -147,6 +215,11 @@ def main(argv: list[str] | None = None) -> int:
                 spawn=args.rerun and not args.save,
                 max_rays=args.max_rays,
             )
+            if args.save:
+                print(f"wrote the Rerun recording {args.save} (open it with: rerun {args.save})", file=sys.stderr)
+        if args.frame:
+            write_frame(beamline, parse_settings(args.settings), args.frame, args.seed)
+            print(f"wrote the camera frame {args.frame}", file=sys.stderr)
     except BeamlineError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

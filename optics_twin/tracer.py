@@ -57,10 +57,30 @@ class TraceResult:
     arrived: torch.Tensor
     lost_at: torch.Tensor
     paths: torch.Tensor | None = None
+    why: torch.Tensor | None = None  # (B, N) int: the reason of each loss, a key of LOSS_REASONS (0: not lost)
+
+    def lost_reasons(self, names: list[str], index: int = 0) -> dict[str, dict[str, int]]:
+        """For configuration ``index``: element -> {reason: rays}, for the elements that lost rays."""
+        out = {}
+        for k, name in enumerate(names):
+            here = self.lost_at[index] == k
+            if here.any():
+                reasons = self.why[index][here] if self.why is not None else torch.zeros(int(here.sum()))
+                out[name] = {LOSS_REASONS[int(r)]: int((reasons == r).sum()) for r in torch.unique(reasons)}
+        return out
 
     def lost_counts(self, names: list[str]) -> dict[str, torch.Tensor]:
         """Rays lost at each element and the detector, (B,) each, keyed by ``names`` (mirrors + detector)."""
         return {name: (self.lost_at == k).sum(-1) for k, name in enumerate(names)}
+
+
+LOSS_REASONS = {
+    0: "lost",
+    1: "missed the surface",
+    2: "outside the aperture",
+    3: "reached the back of the mirror",
+    4: "missed the sensor",
+}
 
 
 def _face_frame(pose: torch.Tensor, facing: float) -> tuple[torch.Tensor, torch.Tensor]:
@@ -93,6 +113,7 @@ def trace(
     d = directions.expand(batch, 3, n_rays)
     alive = torch.ones(batch, n_rays, dtype=torch.bool, device=o.device)
     lost_at = torch.full((batch, n_rays), -1, dtype=torch.int64, device=o.device)
+    why = torch.zeros((batch, n_rays), dtype=torch.int64, device=o.device)
     points = [o] if record_paths else None
 
     for k, mirror in enumerate(mirrors):
@@ -103,8 +124,12 @@ def trace(
         p = o_local + t[:, None] * d_local
         n = mirror.surface.normal(p)
         d_dot_n = _dot(d_local, n)
-        ok = hit & (d_dot_n < 0) & mirror.aperture.contains(p[:, 0], p[:, 1])
-        lost_at = torch.where(alive & ~ok, k, lost_at)
+        inside = mirror.aperture.contains(p[:, 0], p[:, 1])
+        ok = hit & (d_dot_n < 0) & inside
+        lost_here = alive & ~ok
+        reason = torch.where(~hit, 1, torch.where(~inside, 2, 3))
+        why = torch.where(lost_here, reason, why)
+        lost_at = torch.where(lost_here, k, lost_at)
         reached = alive & hit
         alive = alive & ok
         d_reflected = d_local - 2.0 * d_dot_n[:, None] * n
@@ -121,6 +146,7 @@ def trace(
     u = o_local[:, 0] + t * d_local[:, 0]
     v = o_local[:, 1] + t * d_local[:, 1]
     on_sensor = hit & (u.abs() <= 0.5 * detector.width) & (v.abs() <= 0.5 * detector.height)
+    why = torch.where(alive & ~on_sensor, 4, why)
     lost_at = torch.where(alive & ~on_sensor, len(mirrors), lost_at)
     if points is not None:
         end = to_global(o_local + t[:, None] * d_local, rotation, origin)
@@ -128,4 +154,4 @@ def trace(
     alive = alive & on_sensor
 
     paths = torch.stack(points, dim=1).permute(0, 3, 1, 2) if points is not None else None
-    return TraceResult(u=u, v=v, arrived=alive, lost_at=lost_at, paths=paths)
+    return TraceResult(u=u, v=v, arrived=alive, lost_at=lost_at, paths=paths, why=why)

@@ -30,6 +30,7 @@ from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.schema import BeamlineError
+from rl.align import state_argument
 from rl.aligners.base import EpisodeResult, run_aligner
 from rl.aligners.policy import PolicyAligner, PolicyView
 from rl.env import AlignmentTask
@@ -80,6 +81,14 @@ def build_parser() -> cli.Parser:
         help="per-episode CSV (default: next to the checkpoint, named by backend, epsilon, max-steps and seed)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--target", type=state_argument, help="one target state cx,cy,a,b (mm) for every episode (default: drawn)"
+    )
+    parser.add_argument(
+        "--allow-other-beamline",
+        action="store_true",
+        help="evaluate on a beamline whose physics differs from the checkpoint's (same DOFs): a warning, not an error",
+    )
     parser.add_argument("--device", type=cli.device, default="cpu", help="torch device of the policy and backend")
     return parser
 
@@ -94,13 +103,22 @@ def main(argv: list[str] | None = None) -> int:
         backend_name = args.backend or config["backend"]
         surrogate = args.surrogate or (config.get("surrogate") if backend_name == config["backend"] else None)
         backend = make_backend(backend_name, args.beamline or config["beamline"], surrogate)
-        check_same_beamline(backend.beamline, saved, "agent")
+        if args.allow_other_beamline and not backend.beamline.matches(saved["beamline_sha256"]):
+            if saved["dof_names"] != backend.beamline.dof_names:
+                raise BeamlineError(f"{args.checkpoint}: its DOFs are not {backend.beamline.path}'s")
+            print(f"warning: {backend.beamline.path} is not the beamline the agent was trained on", file=sys.stderr)
+        else:
+            check_same_beamline(backend.beamline, saved, "agent")
         task = AlignmentTask(backend, epsilon=args.epsilon, max_steps=args.max_steps)
         with torch.no_grad():
             result = run_episodes(
                 agent,
                 task,
-                evaluation_pairs(task, args.episodes, args.seed),
+                task.initial(
+                    np.random.default_rng(args.seed),
+                    args.episodes,
+                    {"target_state": args.target} if args.target is not None else None,
+                ),
                 args.max_steps,
                 args.epsilon,
                 PolicyView.of(config),

@@ -47,7 +47,7 @@ SPLIT_SEED = 20261214
 EPSILONS = (0.05, 0.1)
 MAX_KS = (10, 50)
 HOLD = 3  # readings in a row within epsilon for "held"
-REFERENCE = Path(__file__).resolve().parents[1].parent / "shared" / "reference"
+REFERENCE = Path("../shared/reference")  # beside the repository; commands run from its root
 
 
 def split_indices(n: int, calibration_samples: int, seed: int = SPLIT_SEED) -> tuple[np.ndarray, np.ndarray]:

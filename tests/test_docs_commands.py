@@ -20,6 +20,10 @@ MODULES = {
     "rl.benchmark",
     "viz.layout",
     "viz.episode",
+    "optics_twin.calibrate",
+    "rl.align",
+    "rl.transfer",
+    "rl.bluesky_demo",
 }
 
 
@@ -33,7 +37,8 @@ def documented_commands():
                     tokens = shlex.split(part.split("#")[0]) if part.strip() else []
                     if len(tokens) >= 2 and tokens[0].endswith("python") and tokens[1] == "-m":
                         if tokens[2] in MODULES:
-                            commands.append((doc.name, tokens[2], tokens[3:]))
+                            module = tokens[2] + (".__main__" if tokens[2] == "optics_twin.calibrate" else "")
+                            commands.append((doc.name, module, tokens[3:]))
                     elif len(tokens) >= 2 and tokens[0].endswith("python") and tokens[1].startswith("benchmarks/"):
                         commands.append((doc.name, tokens[1].removesuffix(".py").replace("/", "."), tokens[2:]))
     return commands
@@ -43,7 +48,7 @@ COMMANDS = documented_commands()
 
 
 def test_the_docs_document_every_command():
-    modules = {module for _, module, _ in COMMANDS}
+    modules = {module.removesuffix(".__main__") for _, module, _ in COMMANDS}
     assert MODULES <= modules, MODULES - modules
     assert len(COMMANDS) >= 25
 
