@@ -6,8 +6,9 @@
 For each beamline and backend, side by side in one run: environment transitions per second with no
 learning (16 vectorised environments, the actor acting), gradient updates per second of the paper's
 networks (hidden 500, batch 256: critic, actor and both target networks), the wall time per 10 000
-transitions at the default 0.25 updates per transition, and the floating-point work of one update
-against ``torch.matmul``'s speed at the same shapes: the ceiling no update can beat on this machine.
+transitions at training's default updates per transition (``TrainConfig.updates_per_step``), and
+the floating-point work of one update against ``torch.matmul``'s speed at the same shapes: the
+ceiling no update can beat on this machine.
 Numbers are medians of repeats; they are only comparable within one run (docs/performance.md).
 """
 
@@ -20,8 +21,10 @@ import time
 import numpy as np
 import torch
 
+from optics_twin import cli
 from rl.agents import DDPG, DDPGConfig, HindsightBuffer
 from rl.env import BeamlineAlignVector
+from rl.train import TrainConfig
 
 CHECKPOINTS = {"system1": "checkpoints/surrogates/system1_twin.pt", "system2": "checkpoints/surrogates/system2_twin.pt"}
 
@@ -90,12 +93,16 @@ def updates_per_second(n_dofs: int, updates: int) -> float:
     return updates / (time.perf_counter() - start)
 
 
+def build_parser() -> argparse.ArgumentParser:
+    parser = cli.Parser(prog="python benchmarks/train_speed.py", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--threads", type=cli.positive_int, nargs="+", default=[2], help="torch threads to try")
+    parser.add_argument("--transitions", type=cli.positive_int, default=3200, help="transitions timed per case")
+    parser.add_argument("--updates", type=cli.positive_int, default=300, help="gradient updates timed per case")
+    return parser
+
+
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--threads", type=int, nargs="+", default=[2])
-    parser.add_argument("--transitions", type=int, default=3200)
-    parser.add_argument("--updates", type=int, default=300)
-    args = parser.parse_args(argv)
+    args = build_parser().parse_args(argv)
     os.environ.setdefault("TQDM_DISABLE", "1")
     for threads in args.threads:
         torch.set_num_threads(threads)
@@ -110,7 +117,7 @@ def main(argv=None) -> None:
             flops = update_flops(8, dofs, 500, 256)
             for backend in ("raytrace", "surrogate"):
                 rate = transitions_per_second(f"beamlines/{system}.yaml", backend, args.transitions)
-                per_10k = 10_000 / rate + 2_500 / rate_updates
+                per_10k = 10_000 / rate + 10_000 * TrainConfig.updates_per_step / rate_updates
                 print(
                     f"{system:>8} {backend:>10} {rate:14.0f} {rate_updates:10.1f} {rate_updates * flops / 1e9:8.1f} "
                     f"{rate_updates * flops / 1e9 / ceiling:10.0%} {per_10k:22.1f}"

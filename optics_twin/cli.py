@@ -3,7 +3,8 @@ parser that shows each option's default and answers a bad option with one line a
 
 Each type is a function for argparse's ``type=``: it returns the parsed value or raises
 ``argparse.ArgumentTypeError`` saying what was expected, so ``--seed -1``, ``--epsilon nan``,
-``--device cuda`` on a CPU-only build or ``--out missing/dir/x.pt`` never reach the work.
+``--device cuda`` on a CPU-only build or ``--out some_file.yaml/x.pt`` never reach the work (a missing
+output folder is made).
 """
 
 from __future__ import annotations
@@ -16,11 +17,21 @@ from pathlib import Path
 MAX_SEED = 2**32 - 1
 
 
+class DefaultsHelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows an option's default unless there is none (None) or its help already says it."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if action.default is None or "default" in text:
+            return text
+        return super()._get_help_string(action)
+
+
 class Parser(argparse.ArgumentParser):
     """argparse with defaults in ``--help`` and a one-line error (``prog: error: ...``, exit 2)."""
 
     def __init__(self, *args, **kwargs):
-        kwargs.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        kwargs.setdefault("formatter_class", DefaultsHelpFormatter)
         super().__init__(*args, **kwargs)
 
     def error(self, message: str):
@@ -151,12 +162,20 @@ def existing_file(text: str) -> str:
 
 
 def output_file(text: str) -> str:
-    """A file to write: its folder must exist, and it must not be a folder itself (checked before any work)."""
+    """A file to write: not a folder itself, and its folder exists or can be made (made here, before any work)."""
     path = Path(text)
     if path.is_dir():
         raise argparse.ArgumentTypeError(f"{text}: is a folder; give a file name")
-    if not path.resolve().parent.is_dir():
-        raise argparse.ArgumentTypeError(f"{text}: its folder {path.parent} does not exist")
+    folder = path.resolve().parent
+    ancestor = folder
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: its folder cannot be created, {ancestor} is a file")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(f"{text}: cannot create its folder {path.parent} ({exc.strerror})") from None
     return text
 
 
@@ -171,3 +190,15 @@ def output_folder(text: str) -> str:
     if not parent.is_dir():
         raise argparse.ArgumentTypeError(f"{text}: cannot be created under {parent}")
     return text
+
+
+def add_settings_option(parser: argparse.ArgumentParser) -> None:
+    """``--set ELEMENT.FIELD=VALUE`` (repeatable): offset one pose number of any element from nominal."""
+    parser.add_argument(
+        "--set",
+        dest="settings",
+        action="append",
+        default=[],
+        metavar="ELEMENT.FIELD=VALUE",
+        help="offset one pose number from nominal (mm for x, y, z; degrees for tilts); repeatable",
+    )

@@ -155,6 +155,8 @@ def error_report(predicted: np.ndarray, pred_valid: np.ndarray, states: np.ndarr
     both = valid & pred_valid
     err = np.abs(predicted[both] - states[both])
     w = err[:, :2].mean(1) + 2.0 * err[:, 2:].mean(1)
+    if not len(w):  # nothing to score (no sample with a spot in both): say so with NaN, quietly
+        w, err = np.full(1, np.nan), np.full((1, 4), np.nan)
     return {
         "samples": int(len(states)),
         "scored": int(both.sum()),
@@ -268,6 +270,8 @@ def fit(
                 on_best(checkpoint_of(best_state, history, best_epoch))
                 last_saved = epoch
         progress.set_postfix(loss=f"{history[-1]:.2e}", val_wmae=f"{best:.4f}" if len(val) else "-")
+    if best_state is None:  # the validation part never had a spot to score: keep the last epoch
+        best_state, best_epoch = {k: t.detach().clone() for k, t in net.state_dict().items()}, config.epochs - 1
     checkpoint = checkpoint_of(best_state, history, best_epoch)
     model = Surrogate(checkpoint)
     checkpoint["report"] = error_report(*model.predict(dofs[hold]), states[hold], valid[hold])

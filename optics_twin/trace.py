@@ -103,14 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The command-line parser (also used by the docs tests to check every documented command)."""
     parser = cli.Parser(prog="python -m optics_twin.trace", description=__doc__.split("\n\n")[0])
     parser.add_argument("beamline", help="beamline YAML file")
-    parser.add_argument(
-        "--set",
-        dest="settings",
-        action="append",
-        default=[],
-        metavar="ELEMENT.FIELD=VALUE",
-        help="offset one pose number from nominal (mm for x, y, z; degrees for tilts); repeatable",
-    )
+    cli.add_settings_option(parser)
     parser.add_argument(
         "--rays", type=cli.int_range(16, MAX_RAYS), default=None, help="number of rays (default: the YAML's)"
     )

@@ -49,7 +49,7 @@ class TrainConfig:
     agent: str = "attention"  # attention | no-attention | ddpg
     seed: int = 42
     device: str = "cpu"
-    total_steps: int = 150_000  # environment transitions (about 10 min for system1 on 2 CPU cores)
+    total_steps: int = 250_000  # environment transitions: with 0.4 updates each, the paper's 100 000 updates
     num_envs: int = 16
     max_steps: int = 50  # training episode length
     epsilon: float = 0.05  # training success threshold, mm
@@ -59,7 +59,7 @@ class TrainConfig:
     her_ratio: float = 0.8
     buffer_episodes: int = 20_000
     learning_starts: int = 2_000  # transitions collected before the first update
-    updates_per_step: float = 0.25  # gradient updates per collected transition
+    updates_per_step: float = 0.4  # gradient updates per collected transition (the paper: 20 per 50-step episode)
     eval_every: int = 5_000
     eval_episodes: int = 200
     eval_max_steps: int = 10
@@ -374,7 +374,7 @@ def build_parser() -> cli.Parser:
     for name, value in fields:
         flag = f"--{name.replace('_', '-')}"
         kind, text = OPTIONS[name]
-        text = f"{text} (default: {value})"
+        text = text if value is None else f"{text} (default: {value})"
         if isinstance(value, bool):
             parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=text)
         elif name in CHOICES:

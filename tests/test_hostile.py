@@ -120,7 +120,7 @@ CLI_CASES = [
     ("optics_twin.trace", [SYSTEM1, "--device", "cuda"], "CUDA"),
     ("optics_twin.trace", [SYSTEM1, "--rays", "99999999999"], "--rays"),
     ("optics_twin.trace", [SYSTEM1, "--max-rays", "-5"], "--max-rays"),
-    ("viz.layout", [SYSTEM1, "--png", "/nonexistent/dir/x.png"], "does not exist"),
+    ("viz.layout", [SYSTEM1, "--png", SYSTEM1 + "/x.png"], "cannot be created"),
     ("rl.train", ["--eval-every", "0"], "--eval-every"),
     ("rl.train", ["--num-envs", "0"], "--num-envs"),
     ("rl.train", ["--hidden", "0"], "--hidden"),
@@ -129,12 +129,12 @@ CLI_CASES = [
     ("rl.train", ["--total-steps", "-5"], "--total-steps"),
     ("rl.train", ["--epsilon", "inf"], "--epsilon"),
     ("rl.evaluate", [str(AGENT), "--epsilon", "nan"], "--epsilon"),
-    ("rl.evaluate", [str(AGENT), "--out", "/nonexistent/dir/e.csv"], "does not exist"),
+    ("rl.evaluate", [str(AGENT), "--out", SYSTEM1 + "/e.csv"], "cannot be created"),
     ("rl.benchmark", ["--pairs", "0"], "--pairs"),
     ("rl.benchmark", ["--max-k", "0"], "--max-k"),
     ("optics_twin.surrogate", ["fit", SYSTEM1, "--out", "x.pt", "--epochs", "0"], "--epochs"),
     ("optics_twin.surrogate", ["fit", SYSTEM1, "--out", "x.pt", "--holdout", "-0.5"], "--holdout"),
-    ("optics_twin.surrogate", ["fit", SYSTEM1, "--out", "/nonexistent/x.pt"], "does not exist"),
+    ("optics_twin.surrogate", ["fit", SYSTEM1, "--out", SYSTEM1 + "/x.pt"], "cannot be created"),
     ("rl.align", ["--target", "1,2,0,0.1"], "--target"),
 ]
 

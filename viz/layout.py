@@ -91,14 +91,7 @@ def build_parser() -> cli.Parser:
     parser = cli.Parser(prog="python -m viz.layout", description=__doc__.split("\n\n")[0])
     parser.add_argument("beamline", help="beamline YAML file")
     parser.add_argument("--png", required=True, type=cli.output_file, help="image file to write")
-    parser.add_argument(
-        "--set",
-        dest="settings",
-        action="append",
-        default=[],
-        metavar="ELEMENT.FIELD=VALUE",
-        help="offset one pose number (mm or degrees); repeatable",
-    )
+    cli.add_settings_option(parser)
     parser.add_argument("--max-rays", type=cli.positive_int, default=60, help="rays drawn")
     return parser
 

@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+from optics_twin import cli
 from optics_twin.beamline import load
 from optics_twin.calibrate import GROUPS, FitSettings, calibrate, describe, predict, read_dataset, save
 from optics_twin.calibrate.data import split
@@ -26,11 +27,10 @@ def _groups(text: str) -> tuple[str, ...]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser (also used by the docs tests to check every documented command)."""
-    parser = argparse.ArgumentParser(
+    parser = cli.Parser(
         prog="python -m optics_twin.calibrate",
         description="Calibrate a beamline to measured (DOF, state) samples, or report a beamline's error on them.",
         epilog="report mode: python -m optics_twin.calibrate report BEAMLINE --data FILE.npz [--split held-out|all]",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     parser.add_argument(
         "beamline",
