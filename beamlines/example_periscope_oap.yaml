@@ -50,3 +50,4 @@ detector:
   width: 6.4
   height: 4.8
   pixels: [1280, 960]                        # 5 um pixels
+  facing: -z                                 # the sensitive side: the light arrives travelling along local +z

@@ -106,7 +106,12 @@ class Beamline:
             )
             for e in spec.elements
         ]
-        self.detector = DetectorPlane(spec.detector.name, spec.detector.width, spec.detector.height)
+        self.detector = DetectorPlane(
+            spec.detector.name,
+            spec.detector.width,
+            spec.detector.height,
+            facing={None: 0.0, "+z": 1.0, "-z": -1.0}[spec.detector.facing],
+        )
         self.nominal_poses = np.array([e.pose.as_tuple() for e in spec.elements], dtype=float)
         self.detector_pose = np.array(spec.detector.pose.as_tuple(), dtype=float)
         self.n_rays = spec.rays
@@ -299,7 +304,10 @@ class Beamline:
 def physics_hash(spec: BeamlineSpec) -> str:
     """SHA-256 of what the physics reads: the validated model without its name, description and
     calibration notes, so editing a comment or the description keeps agents and surrogates valid."""
-    model = spec.model_dump(mode="json", exclude={"name", "description", "calibration"}, warnings=False)
+    exclude = {"name": True, "description": True, "calibration": True}
+    if spec.detector.facing is None:  # unset (a two-sided sensor) hashes as files written before the field existed
+        exclude["detector"] = {"facing"}
+    model = spec.model_dump(mode="json", exclude=exclude, warnings=False)
     return hashlib.sha256(json.dumps(model, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 

@@ -243,6 +243,7 @@ class DetectorSpec(_Strict):
         ]
         | None
     ) = None
+    facing: Literal["+z", "-z"] | None = None  # the sensitive side; None: light counts from either side
     min_arrived_fraction: Annotated[float, Field(strict=True, gt=0, le=1)] = 0.05
     readout: ReadoutSpec | None = None  # default: the traced state as it is
 

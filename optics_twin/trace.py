@@ -65,6 +65,7 @@ def spot_report(
         "lost": {name: int(count[0]) for name, count in spot.lost.items()},
         "lost_why": spot.result.lost_reasons(beamline.element_names),
         "beam_lost": not valid,
+        "sensor": {"facing": beamline.spec.detector.facing, "lit_side": spot.result.lit_side()},
         "units": {"length": "mm", "angle": "deg"},
     }
 
@@ -96,7 +97,15 @@ def _print_table(report: dict) -> None:
         if count:
             why = ", ".join(f"{n} {reason}" for reason, n in report.get("lost_why", {}).get(name, {}).items())
             table.add_row(f"lost at {name}", f"{count} ({why})" if why else str(count), "rays")
+    sensor = report["sensor"]
+    if sensor["lit_side"] and not sensor["facing"]:
+        table.add_row("light arrives", f"on the sensor's {sensor['lit_side']} side", "")
     console.print(table)
+    if sensor["lit_side"] and not sensor["facing"]:
+        console.print(
+            f"the detector has no 'facing': light counts from either side; write 'facing: {sensor['lit_side']}' "
+            "under detector: to make it a one-sided camera"
+        )
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -39,6 +39,7 @@ class DetectorPlane:
     name: str
     width: float
     height: float
+    facing: float = 0.0  # +1 / -1: the sensitive side looks to local +z / -z (light from behind is lost); 0: either
 
 
 @dataclass
@@ -58,6 +59,16 @@ class TraceResult:
     lost_at: torch.Tensor
     paths: torch.Tensor | None = None
     why: torch.Tensor | None = None  # (B, N) int: the reason of each loss, a key of LOSS_REASONS (0: not lost)
+    incoming_z: torch.Tensor | None = None  # (B, N): each ray's direction along the detector's local z
+
+    def lit_side(self, index: int = 0) -> str | None:
+        """Which side of the detector the light that reached its plane came from: "+z", "-z" or None."""
+        if self.incoming_z is None or self.why is None:
+            return None
+        reached = self.arrived[index] | (self.why[index] == 5)
+        if not reached.any():
+            return None
+        return "+z" if float(self.incoming_z[index][reached].mean()) < 0 else "-z"
 
     def lost_reasons(self, names: list[str], index: int = 0) -> dict[str, dict[str, int]]:
         """For configuration ``index``: element -> {reason: rays}, for the elements that lost rays."""
@@ -80,6 +91,7 @@ LOSS_REASONS = {
     2: "outside the aperture",
     3: "reached the back of the mirror",
     4: "missed the sensor",
+    5: "reached the back of the sensor",
 }
 
 
@@ -145,8 +157,10 @@ def trace(
     t, hit = Plane().intersect(o_local, d_local)
     u = o_local[:, 0] + t * d_local[:, 0]
     v = o_local[:, 1] + t * d_local[:, 1]
-    on_sensor = hit & (u.abs() <= 0.5 * detector.width) & (v.abs() <= 0.5 * detector.height)
-    why = torch.where(alive & ~on_sensor, 4, why)
+    in_area = hit & (u.abs() <= 0.5 * detector.width) & (v.abs() <= 0.5 * detector.height)
+    from_behind = d_local[:, 2] * detector.facing > 0  # never, for a two-sided sensor (facing 0)
+    on_sensor = in_area & ~from_behind
+    why = torch.where(alive & ~on_sensor, torch.where(in_area, 5, 4), why)
     lost_at = torch.where(alive & ~on_sensor, len(mirrors), lost_at)
     if points is not None:
         end = to_global(o_local + t[:, None] * d_local, rotation, origin)
@@ -154,4 +168,4 @@ def trace(
     alive = alive & on_sensor
 
     paths = torch.stack(points, dim=1).permute(0, 3, 1, 2) if points is not None else None
-    return TraceResult(u=u, v=v, arrived=alive, lost_at=lost_at, paths=paths, why=why)
+    return TraceResult(u=u, v=v, arrived=alive, lost_at=lost_at, paths=paths, why=why, incoming_z=d_local[:, 2])
