@@ -114,6 +114,7 @@ class Beamline:
         )
         self.nominal_poses = np.array([e.pose.as_tuple() for e in spec.elements], dtype=float)
         self.detector_pose = np.array(spec.detector.pose.as_tuple(), dtype=float)
+        self._place_along_beam()
         self.n_rays = spec.rays
         self.dofs: list[Dof] = []
         for k, e in enumerate(spec.elements):
@@ -134,6 +135,56 @@ class Beamline:
         self.readout_scale = np.array(readout.scale, dtype=float)
         self.readout_offset = np.array(readout.offset, dtype=float)
         self._ray_cache: dict[tuple, tuple[torch.Tensor, torch.Tensor]] = {}
+
+    def _chief_ray(self, upto: int) -> tuple[np.ndarray, np.ndarray, int]:
+        """The source's chief ray after the first ``upto`` mirrors at their nominal poses (so far):
+        its point (mm) and unit direction, global, and the index of the mirror that lost it (-1: none)."""
+        position = np.array(self.spec.source.position, dtype=float)
+        direction = np.array(self.spec.source.direction, dtype=float)
+        direction /= np.linalg.norm(direction)
+        if upto == 0:
+            return position, direction, -1
+        origins = torch.as_tensor(position, dtype=torch.float64)[:, None]
+        directions = torch.as_tensor(direction, dtype=torch.float64)[:, None]
+        poses = torch.as_tensor(self.nominal_poses[None, :upto], dtype=torch.float64)
+        result = trace(
+            self.mirrors[:upto], self.detector, origins, directions, poses, torch.zeros(1, 6, dtype=torch.float64)
+        )
+        lost = int(result.lost_at[0, 0])
+        point, leaving = result.leaving
+        return point[0, :, 0].numpy(), leaving[0, :, 0].numpy(), lost if 0 <= lost < upto else -1
+
+    def _place_along_beam(self) -> None:
+        """Put each element with ``along_beam`` that far along the chief ray leaving the one before it
+        (its pose's x, y, z add to that point; its tilts stay as written, in the global frame)."""
+        specs = [*self.spec.elements, self.spec.detector]
+        names = self.element_names
+        for k, element in enumerate(specs):
+            if element.along_beam is None:
+                continue
+            point, direction, lost = self._chief_ray(k)
+            if lost >= 0:
+                where = "detector" if k == len(self.mirrors) else f"element {element.name!r}"
+                raise BeamlineError(
+                    f"{self.path}: {where}, field 'along_beam': the source's chief ray is lost at "
+                    f"{names[lost]!r} before it, so there is no beam to place it along"
+                )
+            position = point + element.along_beam * direction
+            if k == len(self.mirrors):
+                self.detector_pose[:3] += position
+            else:
+                self.nominal_poses[k, :3] += position
+
+    def beam_directions(self) -> np.ndarray:
+        """The chief ray's direction arriving at each mirror and at the detector (K + 1, 3), global,
+        at the nominal poses; NaN rows where the chief ray was lost before reaching that element."""
+        out = np.full((len(self.mirrors) + 1, 3), np.nan)
+        for k in range(len(self.mirrors) + 1):
+            _, direction, lost = self._chief_ray(k)
+            if lost >= 0:
+                break
+            out[k] = direction
+        return out
 
     # --- description -----------------------------------------------------------------------------
     @property
@@ -164,24 +215,35 @@ class Beamline:
         """Pose offsets ``(K + 1, 6)`` for ``{"<element>.<field>": value}`` (mm or degrees), any element.
 
         Unlike DOF vectors this reaches every pose number of every element and of the detector,
-        adjustable or not, for exploring a beamline by hand.
+        adjustable or not, for exploring a beamline by hand. The field ``along`` (mm) moves an element
+        along the chief ray arriving at it (nominal geometry): ``detector.along=2`` is a focus scan.
         """
         offsets = np.zeros((len(self.mirrors) + 1, 6))
         names = self.element_names
+        directions = None
         for key, value in settings.items():
             element, _, field = key.rpartition(".")
             if element not in names:
                 raise BeamlineError(
                     f"{self.path}: unknown element {element!r} in {key!r}; elements: {', '.join(names)}"
                 )
-            if field not in POSE_FIELDS:
+            if field not in (*POSE_FIELDS, "along"):
                 raise BeamlineError(
                     f"{self.path}: element {element!r}, unknown field {field!r} in {key!r}; "
-                    f"movable fields: {', '.join(POSE_FIELDS)}"
+                    f"movable fields: {', '.join(POSE_FIELDS)}, along"
                 )
             if not math.isfinite(value):
                 raise BeamlineError(f"{self.path}: element {element!r}, field {field!r}: value must be finite")
-            offsets[names.index(element), POSE_FIELDS.index(field)] += value
+            k = names.index(element)
+            if field == "along":
+                directions = self.beam_directions() if directions is None else directions
+                if np.isnan(directions[k]).any():
+                    raise BeamlineError(
+                        f"{self.path}: element {element!r}, field 'along': the chief ray does not reach it"
+                    )
+                offsets[k, :3] += value * directions[k]
+            else:
+                offsets[k, POSE_FIELDS.index(field)] += value
         return offsets
 
     # --- tracing ----------------------------------------------------------------------------------
@@ -305,8 +367,13 @@ def physics_hash(spec: BeamlineSpec) -> str:
     """SHA-256 of what the physics reads: the validated model without its name, description and
     calibration notes, so editing a comment or the description keeps agents and surrogates valid."""
     exclude = {"name": True, "description": True, "calibration": True}
-    if spec.detector.facing is None:  # unset (a two-sided sensor) hashes as files written before the field existed
-        exclude["detector"] = {"facing"}
+    # fields added later hash, when unset, as files written before they existed
+    detector = {f for f in ("facing", "along_beam") if getattr(spec.detector, f) is None}
+    if detector:
+        exclude["detector"] = detector
+    unset = {k for k, e in enumerate(spec.elements) if e.along_beam is None}
+    if unset:
+        exclude["elements"] = {k: {"along_beam"} for k in unset}
     model = spec.model_dump(mode="json", exclude=exclude, warnings=False)
     return hashlib.sha256(json.dumps(model, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 

@@ -200,5 +200,8 @@ def add_settings_option(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="ELEMENT.FIELD=VALUE",
-        help="offset one pose number from nominal (mm for x, y, z; degrees for tilts); repeatable",
+        help=(
+            "offset one pose number from nominal (mm for x, y, z; degrees for tilts; 'along': mm along the "
+            "arriving beam, e.g. detector.along=2, a focus scan); repeatable"
+        ),
     )

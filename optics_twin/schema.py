@@ -135,6 +135,7 @@ class MotionSpec(_Strict):
 class _ElementBase(_Strict):
     name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")]
     pose: PoseSpec = PoseSpec()
+    along_beam: PositiveLength | None = None  # mm from the previous element along the chief ray (pose x, y, z add)
     aperture: ApertureSpec
     facing: Literal["+z", "-z"] = "+z"
     adjust: dict[DofName, DofRange] | None = None
@@ -235,6 +236,7 @@ class ReadoutSpec(_Strict):
 class DetectorSpec(_Strict):
     name: str = "detector"
     pose: PoseSpec = PoseSpec()
+    along_beam: PositiveLength | None = None  # as for elements
     width: PositiveLength
     height: PositiveLength
     pixels: (

@@ -60,6 +60,7 @@ class TraceResult:
     paths: torch.Tensor | None = None
     why: torch.Tensor | None = None  # (B, N) int: the reason of each loss, a key of LOSS_REASONS (0: not lost)
     incoming_z: torch.Tensor | None = None  # (B, N): each ray's direction along the detector's local z
+    leaving: tuple[torch.Tensor, torch.Tensor] | None = None  # (B, 3, N) points and directions after the last mirror
 
     def lit_side(self, index: int = 0) -> str | None:
         """Which side of the detector the light that reached its plane came from: "+z", "-z" or None."""
@@ -151,6 +152,7 @@ def trace(
         o = o_new
         d = vectors_to_global(d_reflected, rotation)
 
+    leaving = (o, d)
     rotation, origin = pose_to_frame(detector_pose)
     o_local = to_local(o, rotation, origin)
     d_local = vectors_to_local(d, rotation)
@@ -168,4 +170,6 @@ def trace(
     alive = alive & on_sensor
 
     paths = torch.stack(points, dim=1).permute(0, 3, 1, 2) if points is not None else None
-    return TraceResult(u=u, v=v, arrived=alive, lost_at=lost_at, paths=paths, why=why, incoming_z=d_local[:, 2])
+    return TraceResult(
+        u=u, v=v, arrived=alive, lost_at=lost_at, paths=paths, why=why, incoming_z=d_local[:, 2], leaving=leaving
+    )

@@ -312,6 +312,7 @@ class CalibrationModel:
         raw = bl.spec.model_dump(mode="json", exclude_none=True, warnings=False)
         for k, element in enumerate(raw["elements"]):
             element["pose"] = {f: float(parts["mirror_poses"][k, j]) for j, f in enumerate(POSE_FIELDS)}
+            element.pop("along_beam", None)  # the poses written are global
             name = element["name"]
             if name in parts["surfaces"]:
                 key = "radius" if element["type"] in ("concave", "cylindrical") else "focal_length"
@@ -321,6 +322,7 @@ class CalibrationModel:
                 if not np.array_equal(matrix, np.eye(6)):
                     element["motion"] = {"matrix": [[float(v) for v in row] for row in matrix]}
         raw["detector"]["pose"] = {f: float(parts["detector_pose"][j]) for j, f in enumerate(POSE_FIELDS)}
+        raw["detector"].pop("along_beam", None)
         source = parts["source"]
         raw["source"]["position"] = [float(v) for v in source["position"]]
         direction = source["direction"] / torch.linalg.norm(source["direction"])
