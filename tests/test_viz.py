@@ -81,6 +81,36 @@ def test_layout_png_is_written(tmp_path):
     assert png.stat().st_size > 20_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.parametrize("name", ["system1", "system2", "example_periscope_oap"])
+def test_layout_names_do_not_overlap_mirrors_are_outlines_and_the_spot_panel_is_zoomed(name):
+    import matplotlib.pyplot as plt
+
+    from viz.layout import draw
+
+    beamline = optics_twin.load(REPO / "beamlines" / f"{name}.yaml")
+    fig = draw(beamline)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes[:2]:
+        boxes = [t.get_window_extent(renderer) for t in ax.texts]
+        assert len(boxes) == len(beamline.mirrors) + 1  # every mirror and the detector named once
+        assert not any(a.overlaps(b) for i, a in enumerate(boxes) for b in boxes[i + 1 :])
+        assert len(ax.patches) >= len(beamline.mirrors)  # each mirror a filled outline
+        # zoomed to the beam: every ray point inside the limits, and the beam spans a good part of them
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+        rays = np.concatenate([np.c_[line.get_xdata(), line.get_ydata()] for line in ax.lines if line.get_lw() < 1])
+        assert (rays[:, 0] >= x0).all() and (rays[:, 0] <= x1).all()
+        assert (rays[:, 1] >= y0).all() and (rays[:, 1] <= y1).all()
+        assert max(np.ptp(rays[:, 0]) / (x1 - x0), np.ptp(rays[:, 1]) / (y1 - y0)) > 0.6
+    spot_ax = fig.axes[2]
+    stats = beamline.spot().stats
+    cx, cy, major = float(stats.state[0, 0]), float(stats.state[0, 1]), float(stats.major[0])
+    (x0, x1), (y0, y1) = spot_ax.get_xlim(), spot_ax.get_ylim()
+    assert x0 < cx - major and cx + major < x1 and y0 < cy - major and cy + major < y1  # the ellipse is in view
+    assert x1 - x0 < 0.5 * beamline.detector.width  # and fills the panel, not lost in the sensor
+    plt.close(fig)
+
+
 def test_episode_recording_has_steps_metrics_dofs_and_attention(tmp_path):
     from rl.train import TrainConfig, train
     from viz.episode import main as episode_main

@@ -2,9 +2,11 @@
 
     python -m viz.layout beamlines/system1.yaml --png layout.png [--set m1.tilt_x=0.1] [--max-rays 60]
 
-Top view: global x against z; side view: global y against z (mm). Mirrors are drawn as the outline of
-their real surface within the aperture, with their names; rays are coloured by fate (green arrived,
-orange lost). The third panel is the detector (mm) with the hits and the 2-sigma spot ellipse.
+Top view: global x against z; side view: global y against z (mm), each zoomed to the beam and the
+optics (a view more than six times longer than wide is stretched, and its axis says "not to scale").
+Mirrors are drawn as the outline of their real surface within the aperture, named without two names
+overlapping; rays are coloured by fate (green arrived, orange lost). The third panel is the detector
+zoomed to the spot (mm), with the hits and the 2-sigma ellipse, and the whole sensor in an inset.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import sys
 import matplotlib.pyplot as plt
 import numpy as np
 import torch
+from scipy.spatial import ConvexHull, QhullError
 
 from optics_twin import cli
 from optics_twin.beamline import Beamline, load
@@ -29,60 +32,145 @@ def _placed(vertices: np.ndarray, pose: np.ndarray) -> np.ndarray:
     return vertices @ rotation.T + pose[:3]
 
 
+def _outline(points: np.ndarray) -> np.ndarray:
+    """The outline of a mirror seen in one view: the convex hull of its projected surface points (2-D),
+    or the segment between its two extreme points when it is seen edge-on."""
+    try:
+        hull = ConvexHull(points)
+        if hull.volume > 1e-9 * max(np.ptp(points, axis=0).max(), 1.0) ** 2:
+            return points[np.r_[hull.vertices, hull.vertices[:1]]]
+    except QhullError:
+        pass
+    direction = points - points.mean(0)
+    _, _, vt = np.linalg.svd(direction, full_matrices=False)
+    along = direction @ vt[0]
+    return points[[along.argmin(), along.argmax()]]
+
+
+def _bounds(chunks: list[np.ndarray], margin: float = 0.06) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Limits (horizontal, vertical) that hold every point, with a relative margin."""
+    points = np.concatenate(chunks)
+    low, high = points.min(0), points.max(0)
+    pad = margin * np.maximum(high - low, 1.0)
+    return (low[0] - pad[0], high[0] + pad[0]), (low[1] - pad[1], high[1] + pad[1])
+
+
+def _place_labels(ax, labels: list[tuple[str, np.ndarray, str]]) -> None:
+    """Name each element next to its point without two names overlapping: each label takes the first
+    of the positions around its point (three rings of eight) whose box is free of the labels placed
+    before it. Call it once the axes' limits and the figure's layout are final."""
+    ring = [(6, 6), (6, -14), (-6, 6), (-6, -14), (0, 14), (0, -22), (14, -4), (-14, -4)]
+    offsets = ring + [(2 * dx, 2 * dy) for dx, dy in ring] + [(3 * dx, 3 * dy) for dx, dy in ring]
+    renderer = ax.figure.canvas.get_renderer()
+    placed = []
+    for text, point, color in labels:
+        for dx, dy in offsets:
+            note = ax.annotate(
+                text,
+                tuple(point),
+                textcoords="offset points",
+                xytext=(dx, dy),
+                ha="left" if dx >= 0 else "right",
+                fontsize=9,
+                color=color,
+                bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
+            )
+            box = note.get_window_extent(renderer)
+            if not any(box.overlaps(other) for other in placed):
+                break
+            note.remove()
+        else:  # every position taken: keep the first, it still names its element
+            note = ax.annotate(
+                text, tuple(point), textcoords="offset points", xytext=offsets[0], fontsize=9, color=color
+            )
+            box = note.get_window_extent(renderer)
+        placed.append(box)
+
+
+def _spot_panel(ax, beamline: Beamline, spot) -> None:
+    """The detector zoomed to the spot (hits and the 2-sigma ellipse), the whole sensor in an inset."""
+    arrived = spot.result.arrived[0].numpy()
+    u, v = spot.result.u[0].numpy()[arrived], spot.result.v[0].numpy()[arrived]
+    w, h = beamline.detector.width, beamline.detector.height
+    sensor = plt.Rectangle((-w / 2, -h / 2), w, h, fill=False, color="tab:blue")
+    ax.add_patch(sensor)
+    ax.plot(u, v, ".", ms=1.5, color="tab:green", alpha=0.5)
+    stats = spot.stats
+    ax.set_aspect("equal")
+    ax.set_xlabel("detector x (mm)")
+    ax.set_ylabel("detector y (mm)")
+    if not bool(stats.valid[0]):
+        ax.set_title("detector: beam lost", color="tab:red")
+        ax.set_xlim(-w / 2 * 1.05, w / 2 * 1.05)
+        ax.set_ylim(-h / 2 * 1.05, h / 2 * 1.05)
+        return
+    t = np.linspace(0, 2 * np.pi, 100)
+    c, s = np.cos(np.radians(float(stats.angle_deg[0]))), np.sin(np.radians(float(stats.angle_deg[0])))
+    ex, ey = float(stats.major[0]) * np.cos(t), float(stats.minor[0]) * np.sin(t)
+    cx, cy, a, b = stats.state[0].tolist()
+    ax.plot(cx + c * ex - s * ey, cy + s * ex + c * ey, color="goldenrod", lw=1.5)
+    ax.plot([cx], [cy], "+", color="goldenrod", ms=8)
+    half = max(2.0 * float(stats.major[0]), 0.02)  # mm: the spot fills the middle of the panel
+    ax.set_xlim(cx - half, cx + half)
+    ax.set_ylim(cy - half, cy + half)
+    ax.set_title(f"detector spot (mm)\nc = ({cx:+.3f}, {cy:+.3f}), a = {a:.3f}, b = {b:.3f}", fontsize=9)
+    inset = ax.inset_axes([0.68, 0.68, 0.3, 0.3 * h / w if w >= h else 0.3])
+    inset.add_patch(plt.Rectangle((-w / 2, -h / 2), w, h, fill=False, color="tab:blue"))
+    inset.plot([cx], [cy], "o", color="goldenrod", ms=3)
+    inset.set_xlim(-w / 2, w / 2)
+    inset.set_ylim(-h / 2, h / 2)
+    inset.set_xticks([])
+    inset.set_yticks([])
+    inset.set_title(f"sensor {w:g} x {h:g}", fontsize=7)
+
+
 def draw(beamline: Beamline, offsets=None, max_rays: int = 60):
     """The figure (top view, side view, detector) for one configuration."""
     spot = beamline.spot(offsets=offsets, paths=True)
     mirrors, detector = (p[0].numpy() for p in beamline.poses(offsets=offsets))
     strips = ray_strips(beamline, spot, max_rays=max_rays)
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), gridspec_kw={"width_ratios": [2, 2, 1.2]})
+    names = []  # per view: (name, point, colour), placed last
+    source = np.asarray(beamline.source.position, dtype=float)
     for ax, (axis, label) in zip(axes[:2], ((0, "x (mm)"), (1, "y (mm)")), strict=True):
+        seen = [source[None, [2, axis]]]
         for key, batch in strips.items():
             color = "tab:green" if key == "arrived" else "tab:orange"
             for points in batch:
                 ax.plot(points[:, 2], points[:, axis], color=color, lw=0.4, alpha=0.6)
+                seen.append(points[:, [2, axis]])
+        labels = []
         for mirror, pose in zip(beamline.mirrors, mirrors, strict=True):
-            outline = _placed(mirror_mesh(mirror, resolution=12).vertices, pose)
-            ax.plot(outline[:, 2], outline[:, axis], ".", color="0.35", ms=1)
-            ax.annotate(mirror.name, (pose[2], pose[axis]), textcoords="offset points", xytext=(4, 6), fontsize=9)
+            outline = _outline(_placed(mirror_mesh(mirror, resolution=12).vertices, pose)[:, [2, axis]])
+            ax.fill(outline[:, 0], outline[:, 1], facecolor="0.85", edgecolor="0.3", lw=1.2)
+            seen.append(outline)
+            labels.append((mirror.name, pose[[2, axis]], "black"))
         sensor = _placed(detector_mesh(beamline.detector.width, beamline.detector.height).vertices, detector)
-        ax.plot(sensor[[0, 1, 2, 3, 0], 2], sensor[[0, 1, 2, 3, 0], axis], color="tab:blue", lw=1.5)
-        ax.annotate(
-            beamline.detector.name,
-            (detector[2], detector[axis]),
-            textcoords="offset points",
-            xytext=(4, -12),
-            fontsize=9,
-            color="tab:blue",
-        )
-        ax.plot(*np.asarray(beamline.source.position)[[2, axis]], "k*", ms=8)
+        corners = sensor[[0, 1, 2, 3, 0]][:, [2, axis]]
+        ax.plot(corners[:, 0], corners[:, 1], color="tab:blue", lw=1.5)
+        seen.append(corners)
+        labels.append((beamline.detector.name, detector[[2, axis]], "tab:blue"))
+        ax.plot(source[2], source[axis], "k*", ms=8)
+        horizontal, vertical = _bounds(seen)
+        span = (horizontal[1] - horizontal[0], vertical[1] - vertical[0])
+        to_scale = max(span) / min(span) <= 6  # an equal-aspect view of a long, flat beamline is a line
+        if to_scale:  # equal aspect: matplotlib widens the shorter range around what is drawn
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.margins(0.06)
+        else:
+            ax.set_xlim(*horizontal)
+            ax.set_ylim(*vertical)
         ax.set_xlabel("z (mm)")
-        ax.set_ylabel(label)
-        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_ylabel(label if to_scale else f"{label}, not to scale")
         ax.grid(alpha=0.2)
+        names.append(labels)
     axes[0].set_title(f"{beamline.name}: top view")
     axes[1].set_title("side view")
-    ax = axes[2]
-    arrived = spot.result.arrived[0].numpy()
-    u, v = spot.result.u[0].numpy()[arrived], spot.result.v[0].numpy()[arrived]
-    w, h = beamline.detector.width, beamline.detector.height
-    ax.add_patch(plt.Rectangle((-w / 2, -h / 2), w, h, fill=False, color="tab:blue"))
-    ax.plot(u, v, ".", ms=1, color="tab:green", alpha=0.5)
-    stats = spot.stats
-    if bool(stats.valid[0]):
-        t = np.linspace(0, 2 * np.pi, 100)
-        c, s = np.cos(np.radians(float(stats.angle_deg[0]))), np.sin(np.radians(float(stats.angle_deg[0])))
-        ex, ey = float(stats.major[0]) * np.cos(t), float(stats.minor[0]) * np.sin(t)
-        cx, cy, a, b = stats.state[0].tolist()
-        ax.plot(cx + c * ex - s * ey, cy + s * ex + c * ey, color="goldenrod")
-        ax.set_title(f"detector spot (mm)\nc = ({cx:+.3f}, {cy:+.3f}), a = {a:.3f}, b = {b:.3f}", fontsize=9)
-    else:
-        ax.set_title("detector: beam lost", color="tab:red")
-    ax.set_xlim(-w / 2 * 1.05, w / 2 * 1.05)
-    ax.set_ylim(-h / 2 * 1.05, h / 2 * 1.05)
-    ax.set_aspect("equal")
-    ax.set_xlabel("detector x (mm)")
-    ax.set_ylabel("detector y (mm)")
+    _spot_panel(axes[2], beamline, spot)
     fig.tight_layout()
+    fig.canvas.draw()  # fixes the equal-aspect limits, so the labels are measured where they will be
+    for ax, labels in zip(axes[:2], names, strict=True):
+        _place_labels(ax, labels)
     return fig
 
 
