@@ -53,19 +53,31 @@ class RaytraceBackend:
 
 
 class SurrogateBackend:
-    """A saved surrogate as a backend; refuses a checkpoint made for another beamline file."""
+    """A saved surrogate as a backend; refuses a checkpoint made for another beamline file.
+
+    ``sensor_limits``: report the beam as lost when the predicted spot centre is off the detector's
+    sensitive area (``detector.width`` x ``height``, mm), as a camera would. A surrogate fitted to
+    measurements only ever saw spots on the sensor, and elsewhere extrapolates spots no camera could
+    report; off by default, so that the paper's environment (its MLP as it is) stays as it was.
+    """
 
     name = "surrogate"
 
-    def __init__(self, beamline: Beamline, checkpoint: str | Path, device=None):
+    def __init__(self, beamline: Beamline, checkpoint: str | Path, device=None, sensor_limits: bool = False):
         from optics_twin.surrogate import load as load_surrogate
 
         self.beamline = beamline
         self.model = load_surrogate(checkpoint, device=device)
         self.model.check_beamline(beamline)
+        self.sensor_limits = sensor_limits
 
     def state(self, dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return self.model.predict(dofs)
+        state, valid = self.model.predict(dofs)
+        if self.sensor_limits:
+            half = 0.5 * np.array([self.beamline.detector.width, self.beamline.detector.height])
+            valid = valid & (np.abs(state[:, :2]) <= half).all(1)
+            state = np.where(valid[:, None], state, 0.0)
+        return state, valid
 
 
 def make_backend(kind: str, beamline: Beamline | str | Path, surrogate: str | Path | None = None, **kwargs) -> Backend:

@@ -119,7 +119,7 @@ class Column:
 def columns(paths: Paths, max_k: int) -> list[Column]:
     nominal = load(paths.beamline)
     calibrated = load(paths.calibrated)
-    machine = SurrogateBackend(nominal, paths.machine)
+    machine = SurrogateBackend(nominal, paths.machine, sensor_limits=True)  # a camera sees no spot off its sensor
     return [
         Column("nominal twin", AlignmentTask(RaytraceBackend(nominal), max_steps=max_k)),
         Column("calibrated twin", AlignmentTask(RaytraceBackend(calibrated), max_steps=max_k)),
@@ -132,7 +132,8 @@ def cell_metrics(history: np.ndarray, lost: np.ndarray) -> dict:
     out = {"beam_lost": float(lost.mean())}
     for eps in EPSILONS:
         within = history <= eps
-        for k in MAX_KS:
+        # episodes of max_k steps say nothing of a larger budget; shorter than all of them, score their own
+        for k in [k for k in MAX_KS if k < history.shape[1]] or [history.shape[1] - 1]:
             reached = within[:, : k + 1]
             hit = reached.any(1)
             first = np.where(hit, reached.argmax(1), k)
@@ -157,13 +158,33 @@ def evaluate_agent(checkpoint: str, column: Column, pairs, max_k: int) -> dict:
     return cell_metrics(result.history, result.lost)
 
 
+def evaluate_model(model_path: str, column: Column, pairs, max_k: int) -> dict:
+    """The model-based aligner (rl.aligners.ModelAligner) with the beamline at ``model_path`` as its model."""
+    from rl.aligners.base import run_aligner
+    from rl.aligners.model_based import ModelAligner
+
+    model = load(model_path)
+    if model.dof_names != column.task.backend.beamline.dof_names:
+        raise BeamlineError(f"{model_path}: its DOFs are not {column.name}'s")
+    result = run_aligner(ModelAligner(model), column.task, pairs, max_k, 1e-12)
+    return cell_metrics(result.history, result.lost)
+
+
+def budgets(row: dict) -> list[int]:
+    """The max(k) budgets a row was scored at (those within its episodes' length)."""
+    return sorted({int(k.rsplit("_k", 1)[1]) for k in row if k.startswith("coverage_eps")})
+
+
 def markdown(rows: list[dict], system: str, pairs: int, seeds: list[int]) -> str:
+    first, *more = budgets(rows[0])
     lines = [
         f"### {system}: where the agent trained (rows) against where it is evaluated (columns)",
         "",
         f"{pairs} seeded (initial, target) pairs per column and seed, seeds {seeds}; each cell: coverage / avg(k) "
-        "at epsilon 0.05 and 0.1 within max(k) 10 (the paper's first-hit metric), then within 50, then "
-        f"'held' (within epsilon for {HOLD} consecutive readings, max(k) 10) and the beam-lost fraction.",
+        f"at epsilon 0.05 and 0.1 within max(k) {first} (the paper's first-hit metric)"
+        + "".join(f", then within {k}" for k in more)
+        + f", then 'held' (within epsilon for {HOLD} consecutive readings, max(k) {first}) and the beam-lost "
+        "fraction.",
         "",
     ]
     environments = list(dict.fromkeys(r["environment"] for r in rows))
@@ -173,10 +194,13 @@ def markdown(rows: list[dict], system: str, pairs: int, seeds: list[int]) -> str
         for env in environments:
             r = next(x for x in rows if x["agent"] == agent and x["environment"] == env)
             cells.append(
-                f"eps 0.05: **{r['coverage_eps0.05_k10']:.3f}** / {r['avg_k_eps0.05_k10']:.2f}, "
-                f"eps 0.1: **{r['coverage_eps0.1_k10']:.3f}** / {r['avg_k_eps0.1_k10']:.2f}<br>"
-                f"k 50: {r['coverage_eps0.05_k50']:.3f}, {r['coverage_eps0.1_k50']:.3f}<br>"
-                f"held: {r['held_eps0.05_k10']:.3f}, {r['held_eps0.1_k10']:.3f}; lost {100 * r['beam_lost']:.1f} %"
+                f"eps 0.05: **{r[f'coverage_eps0.05_k{first}']:.3f}** / {r[f'avg_k_eps0.05_k{first}']:.2f}, "
+                f"eps 0.1: **{r[f'coverage_eps0.1_k{first}']:.3f}** / {r[f'avg_k_eps0.1_k{first}']:.2f}<br>"
+                + "".join(
+                    f"k {k}: {r[f'coverage_eps0.05_k{k}']:.3f}, {r[f'coverage_eps0.1_k{k}']:.3f}<br>" for k in more
+                )
+                + f"held: {r[f'held_eps0.05_k{first}']:.3f}, {r[f'held_eps0.1_k{first}']:.3f}; "
+                f"lost {100 * r['beam_lost']:.1f} %"
             )
         lines.append(f"| {agent} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
@@ -190,15 +214,16 @@ def plot(rows: list[dict], path: Path, system: str) -> None:
     fig = Figure(figsize=(10, 3.8))
     axes = fig.subplots(1, len(EPSILONS), sharey=True)
     width = 0.8 / len(agents)
+    first = budgets(rows[0])[0]
     for ax, eps in zip(axes, EPSILONS, strict=True):
         for j, agent in enumerate(agents):
             values = [
-                next(r for r in rows if r["agent"] == agent and r["environment"] == e)[f"coverage_eps{eps}_k10"]
+                next(r for r in rows if r["agent"] == agent and r["environment"] == e)[f"coverage_eps{eps}_k{first}"]
                 for e in environments
             ]
             ax.bar(np.arange(len(environments)) + j * width, values, width, label=agent)
         ax.set_xticks(np.arange(len(environments)) + 0.4 - width / 2, environments)
-        ax.set_title(f"{system}: coverage, epsilon {eps} mm, max(k) 10")
+        ax.set_title(f"{system}: coverage, epsilon {eps} mm, max(k) {first}")
         ax.set_ylim(0, 1)
         ax.grid(alpha=0.3, axis="y")
     axes[0].set_ylabel("coverage")
@@ -214,6 +239,13 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--system", choices=["system1", "system2"], default="system1", help="which beamline")
     parser.add_argument("--calibration-samples", type=cli.at_least(10), default=300, help="samples a user measures")
     parser.add_argument("--agents", nargs="*", default=[], metavar="LABEL=CKPT", help="rows: label=checkpoint")
+    parser.add_argument(
+        "--models",
+        nargs="*",
+        default=[],
+        metavar="LABEL=BEAMLINE",
+        help="rows of the model-based aligner: label=the beamline YAML it uses as its model",
+    )
     parser.add_argument("--pairs", type=cli.positive_int, default=500, help="(initial, target) pairs per seed")
     parser.add_argument("--seeds", type=cli.seed, nargs="+", default=[0], help="seeds of the pairs")
     parser.add_argument("--max-k", type=cli.positive_int, default=max(MAX_KS), help="steps per episode")
@@ -228,9 +260,9 @@ def main(argv: list[str] | None = None) -> int:
     paths = Paths(args.system, args.calibration_samples)
     started = time.perf_counter()
     try:
-        if not paths.data.is_file():
-            raise BeamlineError(f"{paths.data}: the reference data is not there (../shared/reference)")
         if args.command == "prepare":
+            if not paths.data.is_file():
+                raise BeamlineError(f"{paths.data}: the reference data is not there (../shared/reference)")
             report = prepare(paths, args.seed, args.quick)
             print(
                 f"machine stand-in {paths.machine}: held-out WMAE on machine samples "
@@ -238,9 +270,17 @@ def main(argv: list[str] | None = None) -> int:
             )
             print(f"calibrated twin {paths.calibrated} (on the {args.calibration_samples}-sample calibration part)")
             return 0
+        for needed in (paths.calibrated, paths.machine):
+            if not needed.is_file():
+                raise BeamlineError(
+                    f"{needed}: not there; make it with: python -m rl.transfer prepare --system {args.system}"
+                )
         agents = dict(item.split("=", 1) for item in args.agents) if args.agents else {}
         if any(not Path(p).is_file() for p in agents.values()):
             raise BeamlineError(f"--agents: no such checkpoint among {list(agents.values())}")
+        models = dict(item.split("=", 1) for item in args.models) if args.models else {}
+        if any(not Path(p).is_file() for p in models.values()):
+            raise BeamlineError(f"--models: no such beamline among {list(models.values())}")
         pairs_n = 8 if args.quick else args.pairs
         rows = []
         for column in columns(paths, args.max_k):
@@ -248,6 +288,9 @@ def main(argv: list[str] | None = None) -> int:
                 pairs = evaluation_pairs(column.task, pairs_n, seed)
                 for label, checkpoint in agents.items():
                     metrics = evaluate_agent(checkpoint, column, pairs, args.max_k)
+                    rows.append({"agent": label, "environment": column.name, "seed": seed, **metrics})
+                for label, model in models.items():
+                    metrics = evaluate_model(model, column, pairs, args.max_k)
                     rows.append({"agent": label, "environment": column.name, "seed": seed, **metrics})
         rows = average_seeds(rows)
     except BeamlineError as error:

@@ -1,0 +1,88 @@
+"""The sim-to-real protocol: a split that cannot leak, its metrics, the machine's camera, the matrix."""
+
+import numpy as np
+import pytest
+
+from optics_twin.backends import SurrogateBackend
+from optics_twin.beamline import load
+from optics_twin.schema import BeamlineError
+from rl.transfer import cell_metrics, main, split_indices
+from tests.conftest import REPO
+
+
+def test_the_split_is_reproducible_disjoint_and_complete():
+    a_cal, a_machine = split_indices(3000, 300)
+    b_cal, b_machine = split_indices(3000, 300)
+    assert np.array_equal(a_cal, b_cal) and np.array_equal(a_machine, b_machine)
+    assert len(a_cal) == 300 and not set(a_cal) & set(a_machine)
+    assert np.array_equal(np.sort(np.r_[a_cal, a_machine]), np.arange(3000))
+    other, _ = split_indices(3000, 300, seed=1)
+    assert not np.array_equal(other, a_cal)
+    with pytest.raises(BeamlineError, match="calibration-samples"):
+        split_indices(100, 100)
+
+
+def test_first_hit_held_and_the_step_budget_are_counted_as_defined():
+    history = np.array(
+        [
+            [0.5, 0.04, 0.2, 0.2, 0.2],  # hits at k = 1, does not hold
+            [0.5, 0.3, 0.04, 0.03, 0.02],  # hits at k = 2 and holds 3 readings
+            [0.5, 0.5, 0.5, 0.5, 0.5],  # never
+        ]
+    )
+    # the metric functions read k up to the history's length: pad to the 10-step budget with the last value
+    padded = np.concatenate([history, np.repeat(history[:, -1:], 6, axis=1)], axis=1)
+    out = cell_metrics(padded, np.array([False, False, True]))
+    assert out["coverage_eps0.05_k10"] == pytest.approx(2 / 3)
+    assert out["avg_k_eps0.05_k10"] == pytest.approx((1 + 2 + 10) / 3)
+    assert out["held_eps0.05_k10"] == pytest.approx(1 / 3)
+    assert out["beam_lost"] == pytest.approx(1 / 3)
+    assert "coverage_eps0.05_k50" not in out  # 10-step episodes say nothing of a 50-step budget
+
+
+def test_the_machine_camera_sees_no_spot_off_its_sensor():
+    beamline = load(REPO / "beamlines" / "system1.yaml")
+    plain = SurrogateBackend(beamline, REPO / "checkpoints" / "surrogates" / "system1_machine.pt")
+    camera = SurrogateBackend(beamline, REPO / "checkpoints" / "surrogates" / "system1_machine.pt", sensor_limits=True)
+    low, high = beamline.dof_bounds
+    dofs = np.random.default_rng(0).uniform(low, high, size=(400, len(low)))
+    state, valid = plain.state(dofs)
+    seen, seen_valid = camera.state(dofs)
+    half = np.array([beamline.detector.width, beamline.detector.height]) / 2
+    off = valid & (np.abs(state[:, :2]) > half).any(1)
+    assert off.sum() > 50  # the MLP does extrapolate spots off the 4 mm sensor
+    assert not seen_valid[off].any() and (seen[off] == 0).all()
+    assert np.array_equal(seen_valid, valid & ~off)
+
+
+def test_the_matrix_runs_on_quick_settings_and_writes_its_table(tmp_path, monkeypatch):
+    monkeypatch.chdir(REPO)
+    out = tmp_path / "matrix"
+    agent = "checkpoints/agents/system1-attention-42.pt"
+    code = main(
+        [
+            "matrix",
+            "--quick",
+            "--max-k",
+            "3",
+            "--agents",
+            f"nominal={agent}",
+            "--models",
+            "model=beamlines/system1_calibrated_300.yaml",
+            "--out",
+            str(out),
+        ]
+    )
+    assert code == 0
+    table = (out / "matrix.md").read_text()
+    for name in ("nominal twin", "calibrated twin", "machine stand-in", "| nominal |", "| model |"):
+        assert name in table
+    rows = (out / "matrix.csv").read_text().splitlines()
+    assert len(rows) == 1 + 2 * 3  # header, two rows x three environments
+    assert (out / "matrix.png").stat().st_size > 10_000
+
+
+def test_a_missing_checkpoint_is_a_named_error(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(REPO)
+    assert main(["matrix", "--quick", "--agents", "x=nope.pt", "--out", str(tmp_path / "m")]) == 2
+    assert "nope.pt" in capsys.readouterr().err
