@@ -386,13 +386,25 @@ def _run_turbo(task, dofs0, targets, iterations, settings, seed, VOCS, ExpectedI
         generator.turbo_controller.length = settings.turbo_length
         generator.numerical_optimizer.n_restarts = 2
         generator.add_data(pd.DataFrame([{**dict(zip(names, dofs0[i], strict=True)), "wmae": best[i, 0]}]))
+        rng = np.random.default_rng(seed * 100003 + i)
+        best_x = dofs0[i].copy()
         for k in range(1, iterations + 1):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                candidate = generator.generate(1)[0]
-            x = np.array([candidate[name] for name in names])
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    candidate = generator.generate(1)[0]
+                x = np.array([candidate[name] for name in names])
+            except ValueError:
+                # Xopt's trust region, its travel box and the ranges can fail to intersect when the best
+                # point sits on a range's edge (BoTorch: "Lower bounds cannot exceed upper bounds"): query
+                # a random point within the travel limit of the best one instead, and go on
+                span = settings.turbo_travel * (task.high - task.low)
+                x = np.clip(best_x + rng.uniform(-span, span), task.low, task.high)
+                candidate = dict(zip(names, x, strict=True))
             value = float(measure.single(i, x))
-            generator.add_data(pd.DataFrame([{**{name: candidate[name] for name in names}, "wmae": value}]))
+            generator.add_data(pd.DataFrame([{**{name: float(candidate[name]) for name in names}, "wmae": value}]))
+            if value < best[i, k - 1]:
+                best_x = x
             best[i, k] = min(best[i, k - 1], value)
     return SearchTrace("TuRBO", best, 1 + np.arange(iterations + 1))
 

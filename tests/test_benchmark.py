@@ -102,3 +102,24 @@ def test_agent_rows_say_when_the_agent_learnt_on_another_environment():
     assert list(measurements) == [1, 2, 3, 4, 5, 6]
     label, *_ = agent_curves(str(checkpoint), task, pairs, 5, "raytrace")
     assert label == "Ours (action attention)"
+
+
+def test_turbo_goes_on_when_xopt_finds_no_candidate(easy_pairs, monkeypatch):
+    """Xopt/BoTorch can raise "Lower bounds cannot exceed upper bounds" when the trust region, the travel
+    box and the ranges do not intersect: the run must go on with a query within the travel limit."""
+    from xopt.generators.bayesian import ExpectedImprovementGenerator
+
+    calls = {"n": 0}
+    original = ExpectedImprovementGenerator.generate
+
+    def flaky(self, n):
+        calls["n"] += 1
+        if calls["n"] % 2 == 0:
+            raise ValueError("Lower bounds cannot exceed upper bounds.")
+        return original(self, n)
+
+    monkeypatch.setattr(ExpectedImprovementGenerator, "generate", flaky)
+    task, dofs0, targets = easy_pairs
+    trace = run_method("TuRBO", task, dofs0[:1], targets[:1], 4, seed=0, settings=SMALL)
+    assert calls["n"] == 4 and np.isfinite(trace.best_wmae).all()
+    assert (np.diff(trace.best_wmae[0]) <= 0).all()
