@@ -21,6 +21,7 @@ and ``command.txt``.
 from __future__ import annotations
 
 import csv
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -335,7 +336,7 @@ def main(argv: list[str] | None = None) -> int:
     paper = read_paper_figures(Path(args.paper_figures) if args.paper_figures else None, beamline.name)
     (out / "table.md").write_text(markdown_table(rows, paper, title))
     plot_coverage(curves, out / "coverage.png", title)
-    command = "python -m rl.benchmark " + " ".join(argv if argv is not None else sys.argv[1:])
+    command = "python -m rl.benchmark " + shlex.join(argv if argv is not None else sys.argv[1:])
     (out / "command.txt").write_text(
         f"{command}\n# {len(args.seeds)} seeds x {args.pairs} pairs"
         f"{f' (BO and TuRBO on {args.slow_pairs})' if args.slow_pairs else ''}, {elapsed:.0f} s\n"

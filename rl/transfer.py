@@ -24,6 +24,7 @@ consecutive readings, and the fraction of episodes that lost the beam. Markdown,
 from __future__ import annotations
 
 import csv
+import shlex
 import hashlib
 import sys
 import time
@@ -306,7 +307,7 @@ def main(argv: list[str] | None = None) -> int:
         (out / "matrix.md").write_text(markdown(rows, args.system, pairs_n, args.seeds))
         plot(rows, out / "matrix.png", args.system)
         print((out / "matrix.md").read_text())
-    command = "python -m rl.transfer " + " ".join(argv if argv is not None else sys.argv[1:])
+    command = "python -m rl.transfer " + shlex.join(argv if argv is not None else sys.argv[1:])
     (out / "command.txt").write_text(f"{command}\n# {time.perf_counter() - started:.0f} s\n")
     return 0
 
