@@ -24,8 +24,8 @@ consecutive readings, and the fraction of episodes that lost the beam. Markdown,
 from __future__ import annotations
 
 import csv
-import shlex
 import hashlib
+import shlex
 import sys
 import time
 from dataclasses import dataclass
