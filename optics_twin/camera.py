@@ -9,9 +9,11 @@ noise (Gaussian, electrons) and a 12-bit ADC that saturates. Every number is set
 turns every imperfection off.
 
 :func:`fit_spot` measures the spot the way beam profilers do (ISO 11146): subtract the background
-(the median of the image's border), find the spot from the pixels above a noise threshold, then
-iterate second moments of the background-subtracted image (noise and tails included, so neither
-biases the widths) inside a window of three beam widths around the centroid until they settle. It returns the
+(the median of the image's border), find the spot from the pixels above a noise threshold (on a copy
+smoothed over 2 pixels), then iterate second moments of the background-subtracted image (noise and
+tails included, so neither biases the widths) inside a window of three beam widths around the
+centroid until they settle. Above about three times the default camera noise the window's noise
+dominates the second moments and the fit fails (benchmarks/camera_noise.py, results/bluesky). It returns the
 paper's state ``[cx, cy, a, b]`` (centroid and 2-sigma half-widths along the detector axes, mm) and
 whether there was a beam at all (enough signal above the noise); too little light is "no beam",
 never a made-up number, and a spot that reaches the sensor's edge is flagged as clipped.
@@ -24,6 +26,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.ndimage import gaussian_filter
 
+DETECTION_BLUR_PX = 2.0  # Gaussian sigma (pixels) of the copy the spot is found on
 FULL_SCALE = 4095  # 12-bit
 
 
@@ -131,9 +134,14 @@ def fit_spot(image: np.ndarray, grid: Grid, min_signal: float, threshold_sigma: 
     image = np.asarray(image, float)
     border = np.concatenate([image[0], image[-1], image[:, 0], image[:, -1]])
     background = float(np.median(border))
-    noise = float(1.4826 * np.median(np.abs(border - background))) or 1e-12
     raw = image - background
-    signal = np.where(raw > threshold_sigma * noise, raw, 0.0)  # only to find the spot: thresholds cut its tails
+    # only to find the spot (thresholds cut its tails): on a copy smoothed over a few pixels, so that
+    # single-pixel noise spikes across a large sensor (4-sigma ones are dozens in a megapixel) do not
+    # count as spot and drag the first moments far off
+    smoothed = gaussian_filter(raw, DETECTION_BLUR_PX, mode="nearest")
+    edge = np.concatenate([smoothed[0], smoothed[-1], smoothed[:, 0], smoothed[:, -1]])
+    smoothed_noise = float(1.4826 * np.median(np.abs(edge - np.median(edge)))) or 1e-12
+    signal = np.where(smoothed > threshold_sigma * smoothed_noise, raw, 0.0)
     saturated = bool((image >= FULL_SCALE).any())
     x, y = grid.centres()
     total = signal.sum()
