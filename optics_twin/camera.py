@@ -12,7 +12,7 @@ turns every imperfection off.
 (the median of the image's border), find the spot from the pixels above a noise threshold (on a copy
 smoothed over 2 pixels), then iterate second moments of the background-subtracted image (noise and
 tails included, so neither biases the widths) inside a window of three beam widths around the
-centroid until they settle. Above about three times the default camera noise the window's noise
+centroid until they settle. Far above the default camera noise (ten times, on system1) the window's noise
 dominates the second moments and the fit fails (benchmarks/camera_noise.py, results/bluesky). It returns the
 paper's state ``[cx, cy, a, b]`` (centroid and 2-sigma half-widths along the detector axes, mm) and
 whether there was a beam at all (enough signal above the noise); too little light is "no beam",
