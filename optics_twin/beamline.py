@@ -178,12 +178,33 @@ class Beamline:
     def beam_directions(self) -> np.ndarray:
         """The chief ray's direction arriving at each mirror and at the detector (K + 1, 3), global,
         at the nominal poses; NaN rows where the chief ray was lost before reaching that element."""
-        out = np.full((len(self.mirrors) + 1, 3), np.nan)
-        for k in range(len(self.mirrors) + 1):
-            _, direction, lost = self._chief_ray(k)
-            if lost >= 0:
-                break
-            out[k] = direction
+        k_all = len(self.mirrors)
+        source, first, _ = self._chief_ray(0)
+        out = np.full((k_all + 1, 3), np.nan)
+        out[0] = first
+        if k_all == 0:
+            return out
+        origins = torch.as_tensor(source, dtype=torch.float64)[:, None]
+        poses = torch.as_tensor(self.nominal_poses[None], dtype=torch.float64)
+        result = trace(
+            self.mirrors,
+            self.detector,
+            origins,
+            torch.as_tensor(first, dtype=torch.float64)[:, None],
+            poses,
+            torch.as_tensor(self.detector_pose[None], dtype=torch.float64),
+            record_paths=True,
+        )
+        lost = int(result.lost_at[0, 0])
+        reached = k_all if not 0 <= lost < k_all else lost  # mirrors 0 .. reached-1 reflected it
+        points = result.paths[0, 0].numpy()  # source, each mirror's hit, the detector's
+        for k in range(1, reached):
+            step = points[k + 1] - points[k]
+            out[k] = step / np.linalg.norm(step)
+        if reached == k_all:
+            out[k_all] = result.leaving[1][0, :, 0].numpy()
+        elif reached > 0:  # lost at mirror `reached`: it arrived there, but its path has no point on it
+            out[reached] = self._chief_ray(reached)[1]
         return out
 
     # --- description -----------------------------------------------------------------------------
