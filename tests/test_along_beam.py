@@ -79,3 +79,16 @@ def test_a_chief_ray_lost_before_the_element_is_a_named_error(tmp_path):
 def test_existing_files_keep_their_physics_hash():
     _, saved = load_agent(REPO / "checkpoints" / "agents" / "system1-attention-42.pt")
     assert load(REPO / "beamlines" / "system1.yaml").matches(saved["beamline_sha256"])
+
+
+def test_the_beam_directions_stop_where_the_chief_ray_is_lost(tmp_path):
+    text = PERISCOPE.replace(
+        "aperture: {diameter: 25},\n     adjust", "aperture: {diameter: 2, center: [10, 0]},\n     adjust"
+    ).replace("detector: {along_beam: 30,", "detector: {pose: {y: -50, z: 130},")
+    beamline = load(write(tmp_path, text))
+    directions = beamline.beam_directions()
+    np.testing.assert_allclose(directions[0], [0, 0, 1], atol=1e-12)
+    np.testing.assert_allclose(directions[1], [0, -1, 0], atol=1e-12)  # it still arrives at m2 ...
+    assert np.isnan(directions[2]).all()  # ... which loses it: nothing reaches the camera
+    with pytest.raises(BeamlineError, match="does not reach"):
+        beamline.offsets_from_settings({"detector.along": 1.0})

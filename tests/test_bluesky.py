@@ -153,3 +153,26 @@ def test_the_plan_reproduces_rl_evaluate_episode_for_episode():
         assert result["success"] == bool(expected.success[i]), i
         if result["success"]:
             assert result["steps"] == int(expected.steps[i]), i
+
+
+def test_a_noisy_camera_still_finds_the_spot():
+    """At 3x the default noise the 4-sigma noise spikes scattered over the megapixel sensor must not be
+    taken for spot (they dragged the first moments off until the fit declared 'no beam')."""
+    beamline = optics_twin.load(SYSTEM1)
+    grid = Grid(beamline.detector.width, beamline.detector.height, *beamline.spec.detector.pixels)
+    spot = beamline.spot()
+    arrived = spot.result.arrived[0].numpy()
+    camera = CameraModel.default().scaled(3.0)
+    truth = spot.stats.state[0].numpy()
+    for seed in range(3):
+        image = render(
+            spot.result.u[0].numpy()[arrived],
+            spot.result.v[0].numpy()[arrived],
+            grid,
+            camera,
+            np.random.default_rng(seed),
+            launched=spot.launched,
+        )
+        fit = fit_spot(image, grid, min_signal=0.05 * camera.full_signal())
+        assert fit.beam
+        assert np.abs(fit.state - truth).max() < 0.05  # mm: within the tighter success threshold

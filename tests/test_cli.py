@@ -66,3 +66,29 @@ def test_an_option_out_of_its_range_is_named_in_one_line(capsys):
         main([SYSTEM1, "--rays", "3"])
     err = capsys.readouterr().err
     assert exit_info.value.code == 2 and "--rays" in err and "must be in [16" in err and len(err.splitlines()) == 1
+
+
+def test_an_output_files_missing_folder_is_made_and_a_file_in_the_way_is_refused(tmp_path):
+    import argparse
+
+    from optics_twin import cli
+
+    target = tmp_path / "new" / "deeper" / "x.pt"
+    assert cli.output_file(str(target)) == str(target)
+    assert target.parent.is_dir() and not target.exists()
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    with pytest.raises(argparse.ArgumentTypeError, match="cannot be created"):
+        cli.output_file(str(blocker / "x.pt"))
+
+
+@pytest.mark.parametrize(
+    "module",
+    ["optics_twin.trace", "optics_twin.calibrate.__main__", "rl.train", "rl.evaluate", "rl.benchmark", "rl.transfer"],
+)
+def test_help_shows_a_default_only_where_there_is_one(module):
+    import importlib
+
+    text = importlib.import_module(module).build_parser().format_help()
+    assert "(default: None)" not in text
+    assert text.count("(default:") >= 1
