@@ -2,7 +2,8 @@
 # from beamlines/system1.yaml (physics sha256 ff2141563c32)
 # to ../shared/reference/system1_zemax.npz (sha256 f0dc07db738d, offsets params),
 # 2572 samples fitted; fitted: poses, detector, surfaces, source, motion, readout (109 numbers).
-# Held-out (285 samples): mean WMAE 0.0321 mm; the drawing: 0.1937 mm.
+# Held-out (285 samples): mean WMAE 0.0144 mm (0.0321 without the size readout's dof_slopes); the drawing: 0.1937 mm.
+# detector.readout.dof_slopes is an empirical size correction fitted to the data, not geometry.
 # Units: lengths mm, angles degrees. See docs/calibration.md; the 'calibration' block is provenance.
 name: system1
 description: Laser, fixed fold mirror, two concave mirrors (12 adjustable DOFs), 5.12 x 4.096 mm camera.
@@ -31,8 +32,6 @@ elements:
   facing: -z
   adjust: {x: {range: [-1.0, 1.0]}, y: {range: [-1.0, 1.0]}, z: {range: [-1.0, 1.0]}, tilt_x: {range: [-0.5, 0.5]}, tilt_y: {
       range: [-0.5, 0.5]}, tilt_z: {range: [-0.5, 0.5]}}
-  type: concave
-  radius: 894.6840243339914
   motion:
     matrix: [[0.901123305326332, 0.004875155306279851, 0.011249490194001538, 0.14826279682773877, 0.6391743070499655, -0.004223236091103142],
       [-0.0011774317410826712, 1.048410906124225, 0.008693793001784375, -0.1844694557137926, 0.011134657278031987, 0.0006501323040557977],
@@ -41,6 +40,8 @@ elements:
       [0.014737703004806986, -0.0004637040437861032, -0.00201820211549078, -0.010709554988912354, 0.7868116377837521, 0.00012070453973052706],
       [-3.0941792032968976e-16, 3.902698593362133e-16, 2.853757238359853e-17, -2.763369625137294e-15, -1.6159005022016917e-15,
         1.0000000000000004]]
+  type: concave
+  radius: 894.6840243339914
 - name: m2
   pose: {x: -18.654739631315227, y: 0.01467711686937379, z: 1235.6423114101874, tilt_x: -0.0038384190420747625, tilt_y: -41.00740853479769,
     tilt_z: -4.95951103496753e-14}
@@ -50,8 +51,6 @@ elements:
   facing: +z
   adjust: {x: {range: [-1.0, 1.0]}, y: {range: [-1.0, 1.0]}, z: {range: [-1.0, 1.0]}, tilt_x: {range: [-0.5, 0.5]}, tilt_y: {
       range: [-0.5, 0.5]}, tilt_z: {range: [-0.5, 0.5]}}
-  type: concave
-  radius: 235.02517321015347
   motion:
     matrix: [[0.8743709140660751, -0.014932616717658553, 0.02412621465736424, 0.11377317692447386, 0.16223692377354074, -0.02304400647910139],
       [0.002528141138396303, 1.036169524273597, -0.011805226854051647, -0.5801000931659273, -0.033167967447340185, -0.01113743648149937],
@@ -60,6 +59,8 @@ elements:
       [-0.0006839992258155425, -0.0001441373849781949, 0.00020350945499727, 0.009832444536447375, 1.083362033064903, 0.0043925366875491355],
       [3.4377456117342417e-16, 2.1878989405338163e-18, -1.138707357011978e-16, 2.0553227481733586e-14, 1.461870264718244e-14,
         1.0000000000000122]]
+  type: concave
+  radius: 235.02517321015347
 detector:
   name: detector
   pose: {x: -85.42899154187876, y: 0.0007855369303890066, z: 1240.3622363004731, tilt_x: 0.17625303330613118, tilt_y: 95.21093055572518,
@@ -70,7 +71,20 @@ detector:
   min_arrived_fraction: 0.05
   readout:
     scale: [1.0, 1.0, 1.6557147879791476, 0.5010794797108539]
-    offset: [0.0, 0.0, -0.03339795765794238, 0.04357415300659764]
+    offset: [0.0, 0.0, -0.0337407275239941, 0.041304065555078054]
+    dof_slopes:
+      m1.x: [0.0, 0.0, 0.0001501139035603195, 0.003906617985600756]
+      m1.y: [0.0, 0.0, -8.34522587594955e-05, 8.734598295242665e-05]
+      m1.z: [0.0, 0.0, 0.0006604084773071105, -0.002279293908348018]
+      m1.tilt_x: [0.0, 0.0, 0.005802257198784982, -0.03229499533641859]
+      m1.tilt_y: [0.0, 0.0, -0.009163693384581539, -0.07076156959111635]
+      m1.tilt_z: [0.0, 0.0, -0.00020533671160009233, 0.00018529738403470008]
+      m2.x: [0.0, 0.0, -0.004252865053752259, 0.00962654910371191]
+      m2.y: [0.0, 0.0, 6.253375196636316e-06, -1.9163249064926834e-05]
+      m2.z: [0.0, 0.0, 0.0005426042699639188, -0.00681594558433987]
+      m2.tilt_x: [0.0, 0.0, 0.0005482137468929549, -0.00040490815154356084]
+      m2.tilt_y: [0.0, 0.0, -0.013187091954316412, 0.0120237469985192]
+      m2.tilt_z: [0.0, 0.0, -0.00018510391803503476, -6.23408318915028e-05]
 rays: 1024
 calibration:
   from:
@@ -121,14 +135,14 @@ calibration:
     mae:
       cx: 0.008864
       cy: 0.007814
-      a: 0.005977
-      b: 0.017744
-    wmae_mean: 0.032061
-    wmae_median: 0.026495
+      a: 0.003878
+      b: 0.002154
+    wmae_mean: 0.014371
+    wmae_median: 0.010146
     within:
-      '0.01': 0.024561
-      '0.05': 0.835088
-      '0.1': 0.996491
+      '0.01': 0.494737
+      '0.05': 0.975439
+      '0.1': 1.0
     beam_arrival_agreement: 1.0
     lost_in_data: 1
     lost_in_data_and_model: 1
@@ -296,3 +310,30 @@ calibration:
   command: python -m optics_twin.calibrate beamlines/system1.yaml --data ../shared/reference/system1_zemax.npz --out beamlines/system1_calibrated.yaml
     --json runs/calib/system1.json
   seconds: 557.3
+  size_readout:
+    fitted: linear in the DOFs (detector.readout.offset and dof_slopes for a, b)
+    samples: 2568
+    mean_abs_size_residual_mm:
+      before: 0.012553
+      after: 0.003326
+    geometry_only_held_out:
+      samples: 286
+      scored: 285
+      mae:
+        cx: 0.008864
+        cy: 0.007814
+        a: 0.005977
+        b: 0.017744
+      wmae_mean: 0.032061
+      wmae_median: 0.026495
+      within:
+        '0.01': 0.024561
+        '0.05': 0.835088
+        '0.1': 0.996491
+      beam_arrival_agreement: 1.0
+      lost_in_data: 1
+      lost_in_data_and_model: 1
+      lost_in_model_only: 0
+    command: python -m optics_twin.calibrate size-readout beamlines/system1_calibrated.yaml --data ../shared/reference/system1_zemax.npz
+      --out beamlines/system1_calibrated.yaml
+    date: '2026-12-14'

@@ -8,7 +8,8 @@
 On the held-out split that ``python -m optics_twin.calibrate`` uses by default (10 %, seed 0), for
 each number of training samples (the first N of the seeded training order): the drawing (nominal
 twin), the twin calibrated on those N samples, a linear least-squares fit per state component, and
-the paper's MLP architecture fitted to the same N samples (``optics_twin.surrogate.fit``). Prints and
+the paper's MLP architecture fitted to the same N samples (``optics_twin.surrogate.fit``); the calibrated
+twin is scored with its empirical size readout and without it ("geometry only"). Prints and
 writes ``table.md``/``table.csv`` (MAE per component, mean WMAE, fractions within 0.01/0.05/0.1 mm,
 beam-arrival agreement), ``data_efficiency.png`` (held-out WMAE against N) and ``command.txt``. Also
 estimates an upper bound of the data's own noise from nearest-neighbour pairs (the part of their state
@@ -108,7 +109,13 @@ def main(argv=None) -> int:
             settings=FitSettings(seed=args.seed, restarts=args.restarts),
             show_progress=False,
         )
-        score("calibrated twin", n, predict(result.beamline, data.dofs[held]), time.perf_counter() - t)
+        seconds = time.perf_counter() - t
+        geometry = result.report.get("geometry_only_held_out")
+        if geometry is not None:  # the same fit before its empirical size readout (dof_slopes)
+            rows.append({"method": "calibrated, geometry only", "samples": n, "seconds": round(seconds, 1)})
+            rows[-1].update(flatten(geometry))
+            print(f"{'geometry only':>16} N={n:5d}: held-out mean WMAE {geometry['wmae_mean']:.4f} mm", flush=True)
+        score("calibrated twin", n, predict(result.beamline, data.dofs[held]), seconds)
     floor = noise_floor(data.dofs, data.states, data.valid, *beamline.dof_bounds)
     write(out, rows, floor, args, time.perf_counter() - started, len(held))
     return 0
@@ -150,7 +157,7 @@ def write(out: Path, rows: list[dict], floor: np.ndarray, args, seconds: float, 
         "| model | " + " | ".join(str(n) for n in sorted({r["samples"] for r in rows if r["samples"]})) + " |",
         "|---|" + "---|" * len({r["samples"] for r in rows if r["samples"]}),
     ]
-    for method in ("calibrated twin", "linear", "MLP (paper)"):
+    for method in ("calibrated twin", "calibrated, geometry only", "linear", "MLP (paper)"):
         cells = [f"{r['wmae_mean']:.4f}" for r in sorted(rows, key=lambda r: r["samples"]) if r["method"] == method]
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
     wmae_floor = 0.5 * floor[0] + 0.5 * floor[1] + floor[2] + floor[3]
@@ -171,8 +178,11 @@ def plot(path: Path, rows: list[dict], name: str, floor: float) -> None:
 
     fig = Figure(figsize=(6.5, 4))
     ax = fig.subplots()
-    for method, style in (("calibrated twin", "o-"), ("linear", "s--"), ("MLP (paper)", "^:")):
+    styles = (("calibrated twin", "o-"), ("calibrated, geometry only", "o:"), ("linear", "s--"), ("MLP (paper)", "^:"))
+    for method, style in styles:
         points = sorted((r["samples"], r["wmae_mean"]) for r in rows if r["method"] == method)
+        if not points:
+            continue
         ax.plot(*zip(*points, strict=True), style, label=method)
     drawing = next(r["wmae_mean"] for r in rows if r["method"] == "drawing")
     ax.axhline(drawing, color="0.4", lw=1, label=f"drawing (uncalibrated): {drawing:.3f}")

@@ -134,6 +134,15 @@ class Beamline:
         readout = spec.detector.readout or ReadoutSpec()
         self.readout_scale = np.array(readout.scale, dtype=float)
         self.readout_offset = np.array(readout.offset, dtype=float)
+        self.readout_slopes = np.zeros((4, len(self.dofs)))  # (4, D): mm of reported state per DOF unit
+        names = [d.name for d in self.dofs]
+        for name, slopes in (readout.dof_slopes or {}).items():
+            if name not in names:
+                raise BeamlineError(
+                    f"{path}: detector {spec.detector.name!r}, field 'readout.dof_slopes': {name!r} is not a DOF "
+                    f"of this beamline (its DOFs: {', '.join(names) or 'none'})"
+                )
+            self.readout_slopes[:, names.index(name)] = slopes
         self._ray_cache: dict[tuple, tuple[torch.Tensor, torch.Tensor]] = {}
 
     def _chief_ray(self, upto: int) -> tuple[np.ndarray, np.ndarray, int]:
@@ -325,7 +334,10 @@ class Beamline:
         result = self.trace(dofs, **kwargs)
         n = result.u.shape[-1]
         stats = spot_stats(result.u, result.v, result.arrived, self.min_arrived(n))
-        stats.state = apply_readout(stats.state, stats.valid, self.readout_scale, self.readout_offset)
+        dofs_t = None if dofs is None else self._as_dofs(dofs, stats.state.dtype, stats.state.device)
+        stats.state = apply_readout(
+            stats.state, stats.valid, self.readout_scale, self.readout_offset, self.readout_slopes, dofs_t
+        )
         return Spot(stats=stats, launched=n, lost=result.lost_counts(self.element_names), result=result)
 
     def state(self, dofs, *, n_rays: int | None = None, seed: int | None = None, dtype=torch.float64, device=None):
@@ -389,7 +401,9 @@ def physics_hash(spec: BeamlineSpec) -> str:
     calibration notes, so editing a comment or the description keeps agents and surrogates valid."""
     exclude = {"name": True, "description": True, "calibration": True}
     # fields added later hash, when unset, as files written before they existed
-    detector = {f for f in ("facing", "along_beam") if getattr(spec.detector, f) is None}
+    detector = {f: True for f in ("facing", "along_beam") if getattr(spec.detector, f) is None}
+    if spec.detector.readout is not None and spec.detector.readout.dof_slopes is None:
+        detector["readout"] = {"dof_slopes": True}
     if detector:
         exclude["detector"] = detector
     unset = {k for k, e in enumerate(spec.elements) if e.along_beam is None}
@@ -399,18 +413,26 @@ def physics_hash(spec: BeamlineSpec) -> str:
     return hashlib.sha256(json.dumps(model, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 
-def apply_readout(state: torch.Tensor, valid: torch.Tensor, scale, offset) -> torch.Tensor:
-    """Reported states ``scale * state + offset`` (per component; mm) where ``valid``, zeros elsewhere.
+def apply_readout(
+    state: torch.Tensor, valid: torch.Tensor, scale, offset, slopes=None, dofs: torch.Tensor | None = None
+) -> torch.Tensor:
+    """Reported states ``scale * state + offset + dofs @ slopes.T`` (per component; mm) where ``valid``,
+    zeros elsewhere; ``slopes`` (4, D) mm per DOF unit, used with ``dofs`` (B, D) mm and degrees.
 
-    With the identity readout (scale 1, offset 0) the traced state is returned unchanged, bit for bit.
+    With the identity readout (scale 1, offset 0, no slopes) the traced state is returned unchanged, bit
+    for bit.
     """
     scale = np.asarray(scale, float) if not isinstance(scale, torch.Tensor) else scale
     offset = np.asarray(offset, float) if not isinstance(offset, torch.Tensor) else offset
-    if not isinstance(scale, torch.Tensor) and (scale == 1.0).all() and (offset == 0.0).all():
+    use_slopes = slopes is not None and dofs is not None and np.any(np.asarray(slopes) != 0.0)
+    if not isinstance(scale, torch.Tensor) and (scale == 1.0).all() and (offset == 0.0).all() and not use_slopes:
         return state
     scale_t = torch.as_tensor(scale, dtype=state.dtype, device=state.device)
     offset_t = torch.as_tensor(offset, dtype=state.dtype, device=state.device)
-    return torch.where(valid[:, None], state * scale_t + offset_t, torch.zeros_like(state))
+    reported = state * scale_t + offset_t
+    if use_slopes:
+        reported = reported + dofs @ torch.as_tensor(slopes, dtype=state.dtype, device=state.device).T
+    return torch.where(valid[:, None], reported, torch.zeros_like(state))
 
 
 def load(path: str | Path) -> Beamline:

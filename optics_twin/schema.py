@@ -221,6 +221,10 @@ class ReadoutSpec(_Strict):
 
     scale: Vector4 = (1.0, 1.0, 1.0, 1.0)
     offset: Vector4 = (0.0, 0.0, 0.0, 0.0)
+    # {DOF name: [dcx, dcy, da, db]}: mm of reported state per unit of that DOF (mm or degree), added to
+    # ``scale * traced + offset``. An empirical, motor-dependent correction of what the camera reports,
+    # for a response the geometry does not reproduce (calibration fits it for the semi-axes only).
+    dof_slopes: dict[str, Vector4] | None = None
 
     @field_validator("scale")
     @classmethod
@@ -230,7 +234,8 @@ class ReadoutSpec(_Strict):
         return value
 
     def is_identity(self) -> bool:
-        return self.scale == (1.0, 1.0, 1.0, 1.0) and self.offset == (0.0, 0.0, 0.0, 0.0)
+        no_slopes = not self.dof_slopes or all(v == (0.0, 0.0, 0.0, 0.0) for v in self.dof_slopes.values())
+        return self.scale == (1.0, 1.0, 1.0, 1.0) and self.offset == (0.0, 0.0, 0.0, 0.0) and no_slopes
 
 
 class DetectorSpec(_Strict):

@@ -111,6 +111,21 @@ def prepare(paths: Paths, seed: int = 0, quick: bool = False) -> dict:
     return {"machine_heldout_wmae": checkpoint["report"]["wmae_mean"], "machine_report": checkpoint["report"]}
 
 
+def refit_twin_size_readout(paths: Paths) -> dict:
+    """Refit the calibrated twin's empirical size readout on the calibration part (its geometry kept)."""
+    from optics_twin.calibrate import refit_size_readout, save
+
+    beamline = load(paths.beamline)
+    data = read_dataset(paths.data, beamline)
+    calibration_rows, _ = split_indices(len(data.dofs), paths.calibration_samples)
+    part = subset(data, calibration_rows, f"calibration part of split {SPLIT_SEED}")
+    raw, _ = refit_size_readout(
+        load(paths.calibrated), part, f"python -m rl.transfer size-readout --system {paths.system}"
+    )
+    save(raw, paths.calibrated)
+    return raw["calibration"]["size_readout"]
+
+
 @dataclass
 class Column:
     name: str
@@ -236,7 +251,11 @@ def plot(rows: list[dict], path: Path, system: str) -> None:
 def build_parser() -> cli.Parser:
     """The command-line parser (also used by the docs tests to check every documented command)."""
     parser = cli.Parser(prog="python -m rl.transfer", description=__doc__.split("\n\n")[0])
-    parser.add_argument("command", choices=["prepare", "matrix"], help="make the machine and twin, or evaluate")
+    parser.add_argument(
+        "command",
+        choices=["prepare", "size-readout", "matrix"],
+        help="make the machine and twin; refit only the twin's size readout (on the calibration part); or evaluate",
+    )
     parser.add_argument("--system", choices=["system1", "system2"], default="system1", help="which beamline")
     parser.add_argument("--calibration-samples", type=cli.at_least(10), default=300, help="samples a user measures")
     parser.add_argument("--agents", nargs="*", default=[], metavar="LABEL=CKPT", help="rows: label=checkpoint")
@@ -270,6 +289,16 @@ def main(argv: list[str] | None = None) -> int:
                 f"{report['machine_heldout_wmae']:.4f} mm"
             )
             print(f"calibrated twin {paths.calibrated} (on the {args.calibration_samples}-sample calibration part)")
+            return 0
+        if args.command == "size-readout":
+            if not paths.data.is_file() or not paths.calibrated.is_file():
+                raise BeamlineError(f"{paths.data} and {paths.calibrated} are both needed (make the twin with prepare)")
+            fitted = refit_twin_size_readout(paths)
+            residual = fitted["mean_abs_size_residual_mm"]
+            print(
+                f"{paths.calibrated}: size readout refitted on {fitted['samples']} calibration samples; mean |size "
+                f"residual| {residual['before']:.4f} -> {residual['after']:.4f} mm"
+            )
             return 0
         for needed in (paths.calibrated, paths.machine):
             if not needed.is_file():

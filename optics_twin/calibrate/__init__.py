@@ -29,9 +29,10 @@ from optics_twin.calibrate.data import split
 from optics_twin.calibrate.errors import error_summary, format_summary
 from optics_twin.calibrate.fit import FitResult, FitSettings, fit_model
 from optics_twin.calibrate.model import GROUPS, CalibrationModel, PriorWidths
+from optics_twin.calibrate.size_readout import fit_size_readout, without_slopes, write_size_readout
 from optics_twin.calibrate.writer import write_beamline
 from optics_twin.reference import Dataset, nominal_dof_values, read_dataset
-from optics_twin.schema import parse_beamline
+from optics_twin.schema import BeamlineError, parse_beamline
 
 __all__ = ["CalibrationModel", "FitSettings", "GROUPS", "PriorWidths", "calibrate", "predict", "read_dataset"]
 
@@ -68,8 +69,14 @@ def calibrate(
     widths: PriorWidths | None = None,
     show_progress: bool = True,
     command: str = "",
+    size_readout: bool = True,
 ) -> Calibration:
-    """Fit ``beamline`` to ``data``; score the result on the held-out samples (the file's own ray count)."""
+    """Fit ``beamline`` to ``data``; score the result on the held-out samples (the file's own ray count).
+
+    With ``size_readout`` (the default) the semi-axes' residual after the geometry fit is fitted as a
+    linear function of the DOFs and written into ``detector.readout`` (see
+    :mod:`optics_twin.calibrate.size_readout`); the report gives the held-out error with and without it.
+    """
     settings = settings or FitSettings(seed=seed)
     train, held = split(len(data.dofs), holdout, seed, max_samples)
     fit_rows = train[data.valid[train]]
@@ -79,6 +86,12 @@ def calibrate(
     result = fit_model(model, data.dofs[fit_rows], data.states[fit_rows], settings, show_progress)
     raw = model.to_spec_dict(result.theta)
     calibrated = Beamline(parse_beamline(raw, "<calibrated>"), "<calibrated>")
+    geometry_only = calibrated
+    readout_fit = None
+    if size_readout:
+        readout_fit = fit_size_readout(calibrated, data.dofs[fit_rows], data.states[fit_rows], data.valid[fit_rows])
+        raw = write_size_readout(raw, calibrated, readout_fit)
+        calibrated = Beamline(parse_beamline(raw, "<calibrated>"), "<calibrated>")
     report = {
         "train": error_summary(*predict(calibrated, data.dofs[train]), data.states[train], data.valid[train]),
         "held_out": (
@@ -89,6 +102,11 @@ def calibrate(
         "drawing_held_out": (
             error_summary(*predict(beamline, data.dofs[held]), data.states[held], data.valid[held])
             if len(held)
+            else None
+        ),
+        "geometry_only_held_out": (
+            error_summary(*predict(geometry_only, data.dofs[held]), data.states[held], data.valid[held])
+            if len(held) and readout_fit is not None
             else None
         ),
     }
@@ -111,6 +129,19 @@ def calibrate(
         "held_out": _rounded(report["held_out"]),
         "drawing_held_out": _rounded(report["drawing_held_out"]),
         "train": _rounded(report["train"]),
+        "size_readout": (
+            {
+                "fitted": "linear in the DOFs (detector.readout.offset and dof_slopes for a, b)",
+                "samples": readout_fit.samples,
+                "mean_abs_size_residual_mm": {
+                    "before": round(readout_fit.residual_before, 6),
+                    "after": round(readout_fit.residual_after, 6),
+                },
+                "geometry_only_held_out": _rounded(report["geometry_only_held_out"]),
+            }
+            if readout_fit is not None
+            else None
+        ),
         "not_determined_by_data": not_determined,
         "largest_changes": {
             name: {"drawing": round(d, 6), "fitted": round(f, 6), "unit": u}
@@ -130,6 +161,53 @@ def calibrate(
     return Calibration(model, result, raw, calibrated, report, train, held)
 
 
+def training_rows(beamline: Beamline, data: Dataset) -> tuple[np.ndarray, np.ndarray]:
+    """The (training, held-out) rows of ``data`` that ``beamline``'s calibration used (raises
+    :class:`BeamlineError` for a file that was not calibrated on this dataset)."""
+    c = beamline.spec.calibration or {}
+    if c.get("data", {}).get("sha256") != data.sha256 or "split" not in c:
+        raise BeamlineError(
+            f"{beamline.path}: not calibrated on {data.path} (its calibration block names another data file "
+            "or none), so which samples it was fitted on is unknown"
+        )
+    s = c["split"]
+    return split(len(data.dofs), s["holdout"], s["seed"], s.get("max_samples"))
+
+
+def refit_size_readout(beamline: Beamline, data: Dataset, command: str = "") -> tuple[dict, dict]:
+    """A calibrated beamline with its size readout (re)fitted on the samples its calibration was fitted
+    on, the geometry unchanged: the YAML-ready spec and a report (held-out errors before and after)."""
+    train, held = training_rows(beamline, data)
+    fit_rows = train[data.valid[train]]
+    fit = fit_size_readout(beamline, data.dofs[fit_rows], data.states[fit_rows], data.valid[fit_rows])
+    raw = beamline.spec.model_dump(mode="json", exclude_none=True, warnings=False)
+    raw = write_size_readout(raw, beamline, fit)
+    refitted = Beamline(parse_beamline(raw, "<calibrated>"), "<calibrated>")
+    geometry = without_slopes(beamline)
+    report = {
+        "held_out": error_summary(*predict(refitted, data.dofs[held]), data.states[held], data.valid[held])
+        if len(held)
+        else None,
+        "geometry_only_held_out": error_summary(
+            *predict(geometry, data.dofs[held]), data.states[held], data.valid[held]
+        )
+        if len(held)
+        else None,
+    }
+    c = raw["calibration"]
+    c["size_readout"] = {
+        "fitted": "linear in the DOFs (detector.readout.offset and dof_slopes for a, b)",
+        "samples": fit.samples,
+        "mean_abs_size_residual_mm": {"before": round(fit.residual_before, 6), "after": round(fit.residual_after, 6)},
+        "geometry_only_held_out": _rounded(report["geometry_only_held_out"]),
+        "command": command,
+        "date": datetime.date.today().isoformat(),
+    }
+    if report["held_out"] is not None:
+        c["held_out"] = _rounded(report["held_out"])
+    return raw, report
+
+
 def _rounded(summary: dict | None):
     if summary is None:
         return None
@@ -142,28 +220,36 @@ def _rounded(summary: dict | None):
     return r(summary)
 
 
-def header(calibration: Calibration) -> str:
-    c = calibration.raw["calibration"]
-    held = calibration.report["held_out"]
+def header(raw: dict) -> str:
+    """The comment at the top of a calibrated file, from its spec's ``calibration`` block."""
+    c = raw["calibration"]
+    held = c.get("held_out")
     lines = [
-        f"{calibration.raw['name']}: calibrated by optics_twin.calibrate on {c['date']}",
+        f"{raw['name']}: calibrated by optics_twin.calibrate on {c['date']}",
         f"from {c['from']['file']} (physics sha256 {c['from']['physics_sha256'][:12]})",
         f"to {c['data']['file']} (sha256 {c['data']['sha256'][:12]}, {c['data']['convention']} params),",
         f"{c['split']['fitted_samples']} samples fitted; fitted: {', '.join(c['fitted']['groups'])} "
         f"({c['fitted']['parameters']} numbers).",
     ]
+    size = c.get("size_readout")
     if held:
+        geometry = (size or {}).get("geometry_only_held_out")
         lines.append(
-            f"Held-out ({held['scored']} samples): mean WMAE {held['wmae_mean']:.4f} mm; the drawing: "
-            f"{calibration.report['drawing_held_out']['wmae_mean']:.4f} mm."
+            f"Held-out ({held['scored']} samples): mean WMAE {held['wmae_mean']:.4f} mm"
+            + (f" ({geometry['wmae_mean']:.4f} without the size readout's dof_slopes)" if geometry else "")
+            + f"; the drawing: {c['drawing_held_out']['wmae_mean']:.4f} mm."
         )
+    if size:
+        lines.append("detector.readout.dof_slopes is an empirical size correction fitted to the data, not geometry.")
     lines.append("Units: lengths mm, angles degrees. See docs/calibration.md; the 'calibration' block is provenance.")
     return "\n".join(lines)
 
 
-def save(calibration: Calibration, path: str | Path) -> None:
-    """Write the calibrated beamline file (validated: it must read back as a beamline)."""
-    write_beamline(path, calibration.raw, header(calibration))
+def save(calibration: Calibration | dict, path: str | Path) -> None:
+    """Write a calibrated beamline file (validated: it must read back as a beamline); ``calibration`` is a
+    :class:`Calibration` or a YAML-ready spec with a ``calibration`` block."""
+    raw = calibration.raw if isinstance(calibration, Calibration) else calibration
+    write_beamline(path, raw, header(raw))
 
 
 def describe(calibration: Calibration) -> str:
@@ -172,6 +258,8 @@ def describe(calibration: Calibration) -> str:
     report = calibration.report
     if report["held_out"]:
         lines.append(format_summary("drawing, held out   ", report["drawing_held_out"]))
+        if report.get("geometry_only_held_out"):
+            lines.append(format_summary("geometry, held out  ", report["geometry_only_held_out"]))
         lines.append(format_summary("calibrated, held out", report["held_out"]))
     lines.append(format_summary("calibrated, training", report["train"]))
     c = calibration.raw["calibration"]
@@ -186,4 +274,4 @@ def describe(calibration: Calibration) -> str:
     return "\n".join(lines)
 
 
-__all__ += ["Calibration", "describe", "header", "load", "save"]
+__all__ += ["Calibration", "describe", "header", "load", "refit_size_readout", "save", "training_rows"]

@@ -1,5 +1,7 @@
-"""Command line: ``python -m optics_twin.calibrate BEAMLINE --data FILE.npz --out CALIBRATED.yaml`` and
-``python -m optics_twin.calibrate report BEAMLINE --data FILE.npz``. Exit status 2 on bad input."""
+"""Command line: ``python -m optics_twin.calibrate BEAMLINE --data FILE.npz --out CALIBRATED.yaml``,
+``python -m optics_twin.calibrate report BEAMLINE --data FILE.npz`` and
+``python -m optics_twin.calibrate size-readout CALIBRATED.yaml --data FILE.npz --out NEW.yaml`` (refit only
+the empirical size readout of a calibrated file, on the samples it was fitted on). Exit status 2 on bad input."""
 
 from __future__ import annotations
 
@@ -11,7 +13,16 @@ from pathlib import Path
 
 from optics_twin import cli
 from optics_twin.beamline import load
-from optics_twin.calibrate import GROUPS, FitSettings, calibrate, describe, predict, read_dataset, save
+from optics_twin.calibrate import (
+    GROUPS,
+    FitSettings,
+    calibrate,
+    describe,
+    predict,
+    read_dataset,
+    refit_size_readout,
+    save,
+)
 from optics_twin.calibrate.data import split
 from optics_twin.calibrate.errors import error_summary, format_summary
 from optics_twin.schema import BeamlineError
@@ -30,13 +41,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser = cli.Parser(
         prog="python -m optics_twin.calibrate",
         description="Calibrate a beamline to measured (DOF, state) samples, or report a beamline's error on them.",
-        epilog="report mode: python -m optics_twin.calibrate report BEAMLINE --data FILE.npz [--split held-out|all]",
+        epilog=(
+            "report mode: python -m optics_twin.calibrate report BEAMLINE --data FILE.npz [--split held-out|all]; "
+            "size-readout mode: python -m optics_twin.calibrate size-readout CALIBRATED.yaml --data FILE.npz "
+            "--out NEW.yaml (refit the size readout only, on the samples the file was calibrated on)"
+        ),
     )
     parser.add_argument(
         "beamline",
         nargs="+",
-        metavar="[report] BEAMLINE",
-        help="beamline YAML to calibrate (or 'report' and one to score)",
+        metavar="[report|size-readout] BEAMLINE",
+        help="beamline YAML to calibrate (or 'report' and one to score, or 'size-readout' and a calibrated one)",
     )
     parser.add_argument("--data", required=True, help="dataset .npz with params (n, D) and state (n, 4)")
     parser.add_argument(
@@ -56,6 +71,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--iterations", type=int, default=FitSettings.iterations, help="solver iterations of the final fit"
     )
     parser.add_argument("--restarts", type=int, default=FitSettings.restarts, help="random starts besides the drawing")
+    parser.add_argument(
+        "--size-readout",
+        choices=["linear", "none"],
+        default="linear",
+        help="after the geometry, fit the semi-axes' residual linearly in the DOFs (an empirical readout, "
+        "docs/calibration.md), or not",
+    )
     parser.add_argument(
         "--split", choices=["held-out", "all"], default="held-out", help="report mode: which samples to score"
     )
@@ -93,6 +115,18 @@ def _report(args, target: str) -> int:
     return 0
 
 
+def _size_readout(args, target: str, argv: list[str]) -> int:
+    beamline = load(target)
+    data = read_dataset(args.data, beamline, args.convention)
+    raw, report = refit_size_readout(beamline, data, "python -m optics_twin.calibrate " + " ".join(argv))
+    save(raw, args.out)
+    if report["held_out"]:
+        print(format_summary("geometry only, held out", report["geometry_only_held_out"]))
+        print(format_summary("with size readout, held out", report["held_out"]))
+    print(f"wrote {args.out}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     args = build_parser().parse_args(argv)
@@ -104,6 +138,13 @@ def main(argv: list[str] | None = None) -> int:
                     "report mode takes one beamline: python -m optics_twin.calibrate report BEAMLINE --data FILE"
                 )
             return _report(args, args.beamline[1])
+        if args.beamline[0] == "size-readout":
+            if len(args.beamline) != 2 or not args.out:
+                raise BeamlineError(
+                    "size-readout mode takes one calibrated beamline and --out: python -m optics_twin.calibrate "
+                    "size-readout CALIBRATED.yaml --data FILE --out NEW.yaml"
+                )
+            return _size_readout(args, args.beamline[1], argv)
         if len(args.beamline) != 1:
             raise BeamlineError(f"expected one beamline file, got {' '.join(args.beamline)}")
         if not args.out:
@@ -122,6 +163,7 @@ def main(argv: list[str] | None = None) -> int:
             n_rays=args.rays,
             settings=settings,
             command="python -m optics_twin.calibrate " + " ".join(argv),
+            size_readout=args.size_readout == "linear",
         )
         result.raw["calibration"]["seconds"] = round(time.perf_counter() - started, 1)
         save(result, args.out)

@@ -281,7 +281,10 @@ class CalibrationModel:
         result = trace(mirrors, bl.detector, origins, directions, mirror_poses, detector_pose)
         stats = spot_stats(result.u, result.v, result.arrived, bl.min_arrived(self.n_rays))
         scale, offset = parts["readout"]
-        return torch.where(stats.valid[:, None], stats.state * scale + offset, 0.0), stats.valid
+        reported = stats.state * scale + offset
+        if bl.readout_slopes.any():  # the file's empirical size correction, held fixed (not fitted here)
+            reported = reported + dofs @ torch.as_tensor(bl.readout_slopes, dtype=dofs.dtype).T
+        return torch.where(stats.valid[:, None], reported, 0.0), stats.valid
 
     @staticmethod
     def _mirror(mirror: Mirror, value) -> Mirror:
@@ -335,7 +338,10 @@ class CalibrationModel:
             raw["source"]["core_diameter"] = float(source["core_diameter"])
         scale, offset = parts["readout"]
         if not (np.allclose(scale.numpy(), 1.0, rtol=0, atol=0) and np.all(offset.numpy() == 0)):
+            slopes = raw["detector"].get("readout", {}).get("dof_slopes")
             raw["detector"]["readout"] = {"scale": [float(v) for v in scale], "offset": [float(v) for v in offset]}
+            if slopes:
+                raw["detector"]["readout"]["dof_slopes"] = slopes
         return raw
 
 
