@@ -17,6 +17,26 @@ REPO = Path(__file__).resolve().parents[1]
 REFERENCE = REPO.parent / "shared" / "reference"
 
 
+def tiny_train_config(run_dir, **changes):
+    """An rl.train config for system1 small enough for a test (a few hundred steps, hidden 32)."""
+    from rl.train import TrainConfig
+
+    config = TrainConfig(
+        beamline=str(REPO / "beamlines" / "system1.yaml"),
+        total_steps=320,
+        num_envs=16,
+        learning_starts=160,
+        eval_every=160,
+        eval_episodes=8,
+        run_dir=str(run_dir),
+        buffer_episodes=200,
+    )
+    config.ddpg.hidden = 32
+    for key, value in changes.items():
+        setattr(config, key, value)
+    return config
+
+
 def make_beamline(raw: dict) -> Beamline:
     """A Beamline from an in-memory YAML-shaped dict (validated exactly as a file would be)."""
     return Beamline(parse_beamline(copy.deepcopy(raw), "<test>"), "<test>")

@@ -20,7 +20,7 @@ import optics_twin
 from optics_twin.checkpoint_io import read_checkpoint, save_checkpoint
 from optics_twin.schema import BeamlineError
 from rl.env import BeamlineAlign
-from tests.conftest import REPO
+from tests.conftest import REPO, tiny_train_config
 
 SYSTEM1 = str(REPO / "beamlines" / "system1.yaml")
 AGENT = REPO / "checkpoints" / "agents" / "system1-attention-42.pt"
@@ -212,22 +212,7 @@ def test_empty_batch_has_an_empty_answer():
 
 # --- training runs: nothing lost ------------------------------------------------------------------
 def small_run(tmp_path, **changes):
-    from rl.train import TrainConfig
-
-    config = TrainConfig(
-        beamline=SYSTEM1,
-        total_steps=320,
-        num_envs=16,
-        learning_starts=160,
-        eval_every=160,
-        eval_episodes=8,
-        run_dir=str(tmp_path / "run"),
-        buffer_episodes=200,
-    )
-    config.ddpg.hidden = 32
-    for key, value in changes.items():
-        setattr(config, key, value)
-    return config
+    return tiny_train_config(tmp_path / "run", **changes)
 
 
 def test_a_run_folder_is_never_reused_implicitly(tmp_path, capsys):

@@ -10,7 +10,7 @@ from optics_twin.apertures import CircularAperture, RectangularAperture
 from optics_twin.surfaces import Cylinder, Paraboloid, Plane, Sphere
 from optics_twin.trace import main as trace_main
 from optics_twin.tracer import Mirror
-from tests.conftest import REPO
+from tests.conftest import REPO, tiny_train_config
 from viz.layout import main as layout_main
 from viz.meshes import mirror_mesh
 
@@ -112,19 +112,10 @@ def test_layout_names_do_not_overlap_mirrors_are_outlines_and_the_spot_panel_is_
 
 
 def test_episode_recording_has_steps_metrics_dofs_and_attention(tmp_path):
-    from rl.train import TrainConfig, train
+    from rl.train import train
     from viz.episode import main as episode_main
 
-    config = TrainConfig(
-        beamline=str(REPO / "beamlines" / "system1.yaml"),
-        total_steps=480,
-        num_envs=16,
-        learning_starts=160,
-        eval_every=480,
-        eval_episodes=10,
-        run_dir=str(tmp_path / "run"),
-    )
-    config.ddpg.hidden = 32
+    config = tiny_train_config(tmp_path / "run", total_steps=480, eval_every=480, eval_episodes=10)
     run_dir = train(config)
     path = tmp_path / "episode.rrd"
     assert episode_main([str(run_dir / "last.pt"), "--save", str(path), "--max-steps", "3", "--epsilon", "1e-6"]) == 0
