@@ -17,6 +17,7 @@ see what the twin without it gives. Writes ``swap.md`` and ``swap.csv``. Coverag
 from __future__ import annotations
 
 import csv
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -112,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
         out.mkdir(parents=True, exist_ok=True)
         suffix = "" if args.size_readout == "as-is" else "_no_size_readout"
         (out / f"swap{suffix}.md").write_text(
-            text + f"\n`python benchmarks/transfer_swap.py {' '.join(sys.argv[1:])}` "
+            text + f"\n`python benchmarks/transfer_swap.py {shlex.join(sys.argv[1:])}` "
             f"({time.perf_counter() - started:.0f} s)\n"
         )
         with open(out / f"swap{suffix}.csv", "w", newline="") as handle:

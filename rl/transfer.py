@@ -227,7 +227,8 @@ def plot(rows: list[dict], path: Path, system: str) -> None:
 
     environments = list(dict.fromkeys(r["environment"] for r in rows))
     agents = list(dict.fromkeys(r["agent"] for r in rows))
-    fig = Figure(figsize=(10, 3.8))
+    legend_rows = (len(agents) + 2) // 3
+    fig = Figure(figsize=(10, 3.6 + 0.22 * legend_rows))
     axes = fig.subplots(1, len(EPSILONS), sharey=True)
     width = 0.8 / len(agents)
     first = budgets(rows[0])[0]
@@ -243,8 +244,9 @@ def plot(rows: list[dict], path: Path, system: str) -> None:
         ax.set_ylim(0, 1)
         ax.grid(alpha=0.3, axis="y")
     axes[0].set_ylabel("coverage")
-    axes[-1].legend(fontsize=7, title="trained on")
-    fig.tight_layout()
+    handles, labels = axes[0].get_legend_handles_labels()  # below the panels, where it hides no bar
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7, title="trained on", title_fontsize=8)
+    fig.tight_layout(rect=(0, 0.05 + 0.045 * legend_rows, 1, 1))
     fig.savefig(path, dpi=120)
 
 

@@ -9,7 +9,7 @@ from rl.agents import DDPG, DDPGConfig, HindsightBuffer
 from rl.agents.ddpg import soft_update
 from rl.agents.networks import AttentionActor, MLPActor, NoAttentionActor
 from rl.env import BeamlineAlign
-from tests.conftest import REPO
+from tests.conftest import REPO, tiny_train_config
 
 SYSTEM1 = str(REPO / "beamlines" / "system1.yaml")
 
@@ -104,18 +104,9 @@ def short_run(tmp_path_factory):
     from rl.train import TrainConfig, train
 
     run_dir = tmp_path_factory.mktemp("run") / "att"
-    config = TrainConfig(
-        beamline=SYSTEM1,
-        agent="attention",
-        seed=7,
-        total_steps=4000,
-        num_envs=16,
-        learning_starts=800,
-        updates_per_step=0.25,
-        eval_every=4000,
-        eval_episodes=100,
-        run_dir=str(run_dir),
-    )
+    changes = dict(agent="attention", seed=7, total_steps=4000, learning_starts=800, updates_per_step=0.25)
+    config = tiny_train_config(run_dir, **changes, eval_every=4000, eval_episodes=100)
+    config.buffer_episodes = TrainConfig.buffer_episodes
     config.ddpg.hidden = 128
     return train(config), config
 
