@@ -85,8 +85,10 @@ class AlignmentTask:
     ):
         _check_number("epsilon", epsilon, low=0.0, strict=True)
         _check_number("beta", beta, low=0.0)
-        if lost_penalty is not None:
+        if lost_penalty is not None:  # a penalty: rewards are never positive, which the critic's clip relies on
             _check_number("lost_penalty", lost_penalty)
+            if lost_penalty > 0:
+                raise ValueError(f"lost_penalty must be <= 0 (a penalty), got {lost_penalty!r}")
         if isinstance(max_steps, bool) or not isinstance(max_steps, int | np.integer) or max_steps < 1:
             raise ValueError(f"max_steps must be an integer >= 1, got {max_steps!r}")
         self.backend = backend

@@ -304,7 +304,8 @@ def plot_learning_curves(run_dirs: list[Path], path: Path, title: str | None = N
             "o-",
             color=color,
             ms=3,
-            label=f"{config['agent']}: eval coverage (eps {config['eval_epsilon']}, {config['eval_max_steps']} steps)",
+            label=f"{config['agent']}{'' if config['ddpg'].get('clip_target') else ', no target clip'}: eval coverage "
+            f"(eps {config['eval_epsilon']}, {config['eval_max_steps']} steps)",
         )
     ax.plot([], [], color="0.5", lw=0.8, alpha=0.5, label=f"training success (eps {config['epsilon']}), smoothed")
     ax.set_xlabel("environment steps")
@@ -358,6 +359,7 @@ OPTIONS = {  # option: (type that checks its range, help with its unit)
     "tau": (cli.probability, "soft target update rate"),
     "sigma": (cli.nonnegative_float, "exploration noise, standard deviation of the action"),
     "batch_size": (cli.positive_int, "transitions per gradient update"),
+    "clip_target": (None, "clip the critic's TD targets at 0, the most any return can be (rewards are never positive)"),
 }
 
 
@@ -391,7 +393,8 @@ def parse_args(argv) -> tuple[TrainConfig, bool, bool]:
         if not config_path.is_file():
             raise BeamlineError(f"--resume {args.resume}: no training run there (no config.json)")
         saved = json.loads(config_path.read_text())
-        config = TrainConfig(**{**saved, "ddpg": DDPGConfig(**saved["ddpg"]), "run_dir": args.resume})
+        ddpg = {"clip_target": False, **saved["ddpg"]}  # a run made before the clip existed goes on without it
+        config = TrainConfig(**{**saved, "ddpg": DDPGConfig(**ddpg), "run_dir": args.resume})
     else:
         config = TrainConfig()
     for f in dataclasses.fields(TrainConfig):

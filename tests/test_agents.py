@@ -1,10 +1,13 @@
 """The paper's agent: actor formulas, soft updates, HER relabelling, bootstrapping, checkpoints, and a
 short seeded training run that must improve on the untrained policy."""
 
+import json
+
 import numpy as np
 import pytest
 import torch
 
+import optics_twin
 from rl.agents import DDPG, DDPGConfig, HindsightBuffer
 from rl.agents.ddpg import soft_update
 from rl.agents.networks import AttentionActor, MLPActor, NoAttentionActor
@@ -209,3 +212,46 @@ def test_resume_of_a_missing_run_is_a_clear_error(tmp_path, capsys):
     assert train_main(["--resume", str(tmp_path / "nothing-here")]) == 2
     error = capsys.readouterr().err
     assert "nothing-here" in error and "config.json" in error and "Traceback" not in error
+
+
+def test_td_targets_are_clipped_at_the_largest_possible_return():
+    """Rewards are never positive, so no return exceeds 0; a critic that overestimates (here: a bias of
+    +10 on its output) gives targets above 0 unless they are clipped, and terminal steps stay r."""
+    import copy
+    import dataclasses
+
+    clipped = DDPG("attention", 8, 3, DDPGConfig(hidden=16))
+    with torch.no_grad():
+        clipped.target_critic.q.bias.fill_(10.0)
+    free = copy.deepcopy(clipped)
+    free.config = dataclasses.replace(clipped.config, clip_target=False)
+    rng = np.random.default_rng(0)
+    batch = {
+        "next_states": rng.normal(size=(32, 4)),
+        "goals": rng.normal(size=(32, 4)),
+        "rewards": -rng.uniform(0.0, 0.1, 32),
+        "terminated": np.arange(32) % 4 == 0,
+    }
+    unclipped, target = free.td_target(batch).numpy(), clipped.td_target(batch).numpy()
+    assert (unclipped[~batch["terminated"]] > 5).all()  # the overestimate
+    assert np.array_equal(target, np.minimum(unclipped, 0.0))
+    assert np.allclose(target[batch["terminated"]], batch["rewards"][batch["terminated"]], atol=1e-6)
+
+
+def test_a_positive_lost_penalty_is_refused():
+    from optics_twin.backends import RaytraceBackend
+    from rl.env import AlignmentTask
+
+    with pytest.raises(ValueError, match="lost_penalty must be <= 0"):
+        AlignmentTask(RaytraceBackend(optics_twin.load(SYSTEM1)), lost_penalty=1.0)
+
+
+def test_resuming_a_run_made_before_the_clip_keeps_it_off(tmp_path):
+    from rl.train import parse_args
+
+    run = tmp_path / "old"
+    run.mkdir()
+    config = {"beamline": SYSTEM1, "ddpg": {"hidden": 32}}
+    (run / "config.json").write_text(json.dumps(config))
+    parsed = parse_args(["--resume", str(run)])[0]
+    assert parsed.ddpg.clip_target is False and parsed.ddpg.hidden == 32

@@ -3,9 +3,11 @@
 Inputs are ``x = [s_t; s_e]`` (the policy's state part and the desired goal), standardised by a
 running normaliser. The critic learns ``Q(x, a)`` towards ``r + gamma (1 - terminated) Q'(x', mu'(x'))``:
 only termination (goal reached or beam lost) stops bootstrapping; truncation at the time limit does
-not (the paper's code merged the two). Target networks follow with soft updates of rate ``tau``.
-Exploration adds Gaussian noise of standard deviation ``sigma`` to the actor's action, clipped to
-[-1, 1].
+not (the paper's code merged the two). The targets are clipped at 0, the largest return there can
+be (every reward is minus a WMAE or the beam-lost penalty): without it the critic's estimate rose
+above 0 and the policy collapsed past ~100k transitions (docs/performance.md). Target networks
+follow with soft updates of rate ``tau``. Exploration adds Gaussian noise of standard deviation
+``sigma`` to the actor's action, clipped to [-1, 1].
 """
 
 from __future__ import annotations
@@ -31,6 +33,10 @@ class DDPGConfig:
     tau: float = 0.005
     sigma: float = 0.1
     batch_size: int = 256
+    # Every reward is minus a WMAE or the beam-lost penalty, so no return exceeds 0: a TD target above it
+    # is an overestimate, and without the clip the critic's grew without bound past ~100k transitions
+    # (docs/performance.md). OpenAI's HER clips its targets the same way.
+    clip_target: bool = True
 
 
 def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
@@ -70,11 +76,13 @@ class DDPG:
 
     @torch.no_grad()
     def td_target(self, batch: dict) -> torch.Tensor:
-        """``r + gamma (1 - terminated) Q'(x', mu'(x'))``: truncated steps (not terminated) bootstrap."""
+        """``r + gamma (1 - terminated) Q'(x', mu'(x'))``: truncated steps (not terminated) bootstrap; with
+        ``clip_target``, at most 0 (the largest return of rewards that are never positive)."""
         x_next = self.normaliser(self._tensor(np.concatenate([batch["next_states"], batch["goals"]], 1)))
         not_terminal = 1.0 - self._tensor(batch["terminated"].astype(np.float32))
         next_q = self.target_critic(x_next, self.target_actor(x_next)[0])
-        return self._tensor(batch["rewards"]) + self.config.gamma * not_terminal * next_q
+        target = self._tensor(batch["rewards"]) + self.config.gamma * not_terminal * next_q
+        return target.clamp(max=0.0) if self.config.clip_target else target
 
     def update(self, batch: dict, with_info: bool = True) -> dict:
         """One gradient step of critic and actor on a sampled batch, then soft target updates.
