@@ -334,10 +334,9 @@ class Beamline:
         result = self.trace(dofs, **kwargs)
         n = result.u.shape[-1]
         stats = spot_stats(result.u, result.v, result.arrived, self.min_arrived(n))
-        dofs_t = None if dofs is None else self._as_dofs(dofs, stats.state.dtype, stats.state.device)
-        stats.state = apply_readout(
-            stats.state, stats.valid, self.readout_scale, self.readout_offset, self.readout_slopes, dofs_t
-        )
+        slopes = self.readout_slopes if dofs is not None and self.readout_slopes.any() else None
+        dofs_t = None if slopes is None else self._as_dofs(dofs, stats.state.dtype, stats.state.device)
+        stats.state = apply_readout(stats.state, stats.valid, self.readout_scale, self.readout_offset, slopes, dofs_t)
         return Spot(stats=stats, launched=n, lost=result.lost_counts(self.element_names), result=result)
 
     def state(self, dofs, *, n_rays: int | None = None, seed: int | None = None, dtype=torch.float64, device=None):
@@ -424,7 +423,7 @@ def apply_readout(
     """
     scale = np.asarray(scale, float) if not isinstance(scale, torch.Tensor) else scale
     offset = np.asarray(offset, float) if not isinstance(offset, torch.Tensor) else offset
-    use_slopes = slopes is not None and dofs is not None and np.any(np.asarray(slopes) != 0.0)
+    use_slopes = slopes is not None and dofs is not None
     if not isinstance(scale, torch.Tensor) and (scale == 1.0).all() and (offset == 0.0).all() and not use_slopes:
         return state
     scale_t = torch.as_tensor(scale, dtype=state.dtype, device=state.device)

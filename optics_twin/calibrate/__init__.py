@@ -29,7 +29,7 @@ from optics_twin.calibrate.data import split
 from optics_twin.calibrate.errors import error_summary, format_summary
 from optics_twin.calibrate.fit import FitResult, FitSettings, fit_model
 from optics_twin.calibrate.model import GROUPS, CalibrationModel, PriorWidths
-from optics_twin.calibrate.size_readout import fit_size_readout, without_slopes, write_size_readout
+from optics_twin.calibrate.size_readout import fit_size_readout, provenance, without_slopes, write_size_readout
 from optics_twin.calibrate.writer import write_beamline
 from optics_twin.reference import Dataset, nominal_dof_values, read_dataset
 from optics_twin.schema import BeamlineError, parse_beamline
@@ -130,17 +130,7 @@ def calibrate(
         "drawing_held_out": _rounded(report["drawing_held_out"]),
         "train": _rounded(report["train"]),
         "size_readout": (
-            {
-                "fitted": "linear in the DOFs (detector.readout.offset and dof_slopes for a, b)",
-                "samples": readout_fit.samples,
-                "mean_abs_size_residual_mm": {
-                    "before": round(readout_fit.residual_before, 6),
-                    "after": round(readout_fit.residual_after, 6),
-                },
-                "geometry_only_held_out": _rounded(report["geometry_only_held_out"]),
-            }
-            if readout_fit is not None
-            else None
+            provenance(readout_fit, _rounded(report["geometry_only_held_out"])) if readout_fit is not None else None
         ),
         "not_determined_by_data": not_determined,
         "largest_changes": {
@@ -196,10 +186,7 @@ def refit_size_readout(beamline: Beamline, data: Dataset, command: str = "") -> 
     }
     c = raw["calibration"]
     c["size_readout"] = {
-        "fitted": "linear in the DOFs (detector.readout.offset and dof_slopes for a, b)",
-        "samples": fit.samples,
-        "mean_abs_size_residual_mm": {"before": round(fit.residual_before, 6), "after": round(fit.residual_after, 6)},
-        "geometry_only_held_out": _rounded(report["geometry_only_held_out"]),
+        **provenance(fit, _rounded(report["geometry_only_held_out"])),
         "command": command,
         "date": datetime.date.today().isoformat(),
     }

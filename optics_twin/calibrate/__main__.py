@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -118,7 +119,7 @@ def _report(args, target: str) -> int:
 def _size_readout(args, target: str, argv: list[str]) -> int:
     beamline = load(target)
     data = read_dataset(args.data, beamline, args.convention)
-    raw, report = refit_size_readout(beamline, data, "python -m optics_twin.calibrate " + " ".join(argv))
+    raw, report = refit_size_readout(beamline, data, "python -m optics_twin.calibrate " + shlex.join(argv))
     save(raw, args.out)
     if report["held_out"]:
         print(format_summary("geometry only, held out", report["geometry_only_held_out"]))

@@ -98,8 +98,7 @@ def fit_size_readout(
 def write_size_readout(raw: dict, beamline: Beamline, fit: SizeReadoutFit) -> dict:
     """``raw`` (a YAML-ready beamline spec of ``beamline``) with the fit written into ``detector.readout``."""
     readout = raw["detector"].setdefault("readout", {})
-    plain = without_slopes(beamline)
-    scale, offset = plain.readout_scale.copy(), plain.readout_offset.copy()
+    scale, offset = beamline.readout_scale.copy(), beamline.readout_offset.copy()
     offset[list(SIZE_COMPONENTS)] += fit.offset
     readout["scale"] = [float(v) for v in scale]
     readout["offset"] = [float(v) for v in offset]
@@ -107,3 +106,13 @@ def write_size_readout(raw: dict, beamline: Beamline, fit: SizeReadoutFit) -> di
         name: [0.0, 0.0, float(fit.slopes[0, k]), float(fit.slopes[1, k])] for k, name in enumerate(beamline.dof_names)
     }
     return raw
+
+
+def provenance(fit: SizeReadoutFit, geometry_held_out: dict | None) -> dict:
+    """The ``size_readout`` entry of a calibrated file's ``calibration`` block (geometry_held_out rounded)."""
+    return {
+        "fitted": "linear in the DOFs (detector.readout.offset and dof_slopes for a, b)",
+        "samples": fit.samples,
+        "mean_abs_size_residual_mm": {"before": round(fit.residual_before, 6), "after": round(fit.residual_after, 6)},
+        "geometry_only_held_out": geometry_held_out,
+    }
