@@ -180,3 +180,21 @@ class RandomizedBackend:
         if len(configurations) != len(dofs):  # not one row per environment (drawing starts and targets):
             configurations = np.zeros((len(dofs), configurations.shape[1]))  # the centre machine
         return self.randomized.state(dofs, configurations, self.rng)
+
+
+class PerturbedBackend:
+    """One machine drawn from a spec, the same for every reading: the file with one draw of the errors
+    that calibration leaves (a stand-in for the real beamline its calibrated file describes), and the
+    spec's readout noise on every reading. ``seed`` picks the machine and the noise."""
+
+    name = "perturbed"
+
+    def __init__(self, beamline: Beamline, spec: RandomizationSpec, seed: int = 0, n_rays: int | None = None):
+        self.beamline = beamline
+        self.randomized = RandomizedBeamline(beamline, spec, n_rays)
+        self.rng = np.random.default_rng(seed)
+        self.configuration = self.randomized.draw(self.rng, 1)
+
+    def state(self, dofs: np.ndarray):
+        dofs = np.asarray(dofs, float)
+        return self.randomized.state(dofs, np.repeat(self.configuration, len(dofs), axis=0), self.rng)

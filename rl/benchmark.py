@@ -34,6 +34,7 @@ from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.beamline import load
 from optics_twin.checkpoint_io import check_same_beamline
+from optics_twin.randomize import PerturbedBackend, RandomizationSpec
 from optics_twin.schema import BeamlineError
 from rl.aligners.policy import PolicyView
 from rl.baselines import METHODS, BaselineSettings, coverage_and_avg_k, run_method
@@ -226,6 +227,13 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--backend", default="raytrace", choices=["raytrace", "surrogate"], help="the machine")
     parser.add_argument("--surrogate", help="surrogate checkpoint, for --backend surrogate")
     parser.add_argument("--model", help="beamline YAML the model-based methods use (default: --beamline)")
+    parser.add_argument(
+        "--perturb",
+        metavar="SPEC",
+        help="the machine is --beamline with one draw of this randomisation spec's errors and readout noise "
+        "(docs/sim2real.md); the model stays --beamline (or --model): a calibrated file driving its machine",
+    )
+    parser.add_argument("--machine-seed", type=cli.seed, default=0, help="seed of the --perturb draw and its noise")
     parser.add_argument("--agents", nargs="*", default=[], metavar="CKPT", help="agent checkpoints, one row each")
     choices = [*METHODS, *ALIGNERS]
     parser.add_argument("--methods", nargs="*", default=choices, choices=choices, help="baselines and aligners")
@@ -287,8 +295,14 @@ def main(argv: list[str] | None = None) -> int:
         backend = make_backend(args.backend, args.beamline, args.surrogate)
         beamline = backend.beamline
         model = load(args.model) if args.model else beamline
-        task = AlignmentTask(backend, max_steps=args.max_k)
         label = environment_label(args.backend, args.surrogate)
+        if args.perturb:
+            if args.backend != "raytrace":
+                raise BeamlineError("--perturb: the perturbed machine is a traced one (use --backend raytrace)")
+            spec = RandomizationSpec.read(args.perturb)
+            backend = PerturbedBackend(beamline, spec, seed=args.machine_seed)
+            label = f"perturbed-{args.machine_seed}"
+        task = AlignmentTask(backend, max_steps=args.max_k)
         out = (
             Path(args.out)
             if args.out
@@ -333,6 +347,8 @@ def main(argv: list[str] | None = None) -> int:
         writer.writeheader()
         writer.writerows(rows)
     title = f"{beamline.name}, {args.backend}" + (f" ({Path(args.surrogate).name})" if args.surrogate else "")
+    if args.perturb:
+        title += f", perturbed by {Path(args.perturb).name} (machine seed {args.machine_seed})"
     paper = read_paper_figures(Path(args.paper_figures) if args.paper_figures else None, beamline.name)
     (out / "table.md").write_text(markdown_table(rows, paper, title))
     plot_coverage(curves, out / "coverage.png", title)

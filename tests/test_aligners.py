@@ -84,3 +84,55 @@ def test_model_aligner_converges_on_a_machine_that_is_not_its_model(machine):
     probe = run_aligner(JacobianAligner(beamline), task, pairs, 10, 0.05)
     assert model.coverage >= 0.9 and not model.lost.any()
     assert model.coverage >= probe.coverage
+
+
+def test_a_perturbed_machine_is_one_fixed_draw_that_moves_the_spot():
+    from optics_twin.randomize import PerturbedBackend, RandomizationSpec
+
+    beamline = optics_twin.load(SYSTEM1)
+    spec = RandomizationSpec.read(REPO / "beamlines" / "randomization.yaml")
+    dofs = np.random.default_rng(2).uniform(-0.3, 0.3, (5, 12))
+    first, again, other = (PerturbedBackend(beamline, spec, seed=s) for s in (3, 3, 4))
+    assert np.array_equal(first.state(dofs)[0], again.state(dofs)[0])  # same seed, same machine and noise
+    drawing = beamline.state(dofs)[0]
+    assert 1e-3 < np.abs(first.state(dofs)[0] - drawing).max() < 0.5  # a few hundredths of a mm: calibration's
+    assert not np.allclose(first.state(dofs)[0], other.state(dofs)[0])
+    assert np.array_equal(first.configuration, again.configuration)  # one machine for all readings
+
+
+def test_targets_on_the_sensors_edge_are_reached_without_losing_the_beam():
+    """A spot half off the camera reads as the camera reads it (clipped moments): a model that traced an
+    unbounded sensor there mistook the clipping for a model error and walked the beam off (pairs 28 and
+    56 of seed 0 did, before)."""
+    beamline = optics_twin.load(SYSTEM1)
+    task = AlignmentTask(__import__("optics_twin.backends", fromlist=["x"]).RaytraceBackend(beamline), max_steps=10)
+    pairs = evaluation_pairs(task, 200, seed=0)
+    edge = [28, 56]
+    pairs = tuple(np.asarray(p)[edge] for p in pairs)
+    half_height = beamline.detector.height / 2
+    assert (np.abs(pairs[2][:, 1]) + pairs[2][:, 3] > half_height - 0.1).all()  # the targets touch the edge
+    result = run_aligner(ModelAligner(beamline), task, pairs, 10, 0.05)
+    assert result.success.all() and not result.lost.any()
+
+
+def test_the_trust_region_halves_after_a_bad_move_and_grows_back_after_good_ones():
+    beamline = optics_twin.load(SYSTEM1)
+    task = AlignmentTask(__import__("optics_twin.backends", fromlist=["x"]).RaytraceBackend(beamline), max_steps=10)
+    dofs, states, targets = evaluation_pairs(task, 2, seed=5)
+    aligner = ModelAligner(beamline)
+    aligner.reset(task, dofs, states, targets)
+    aligner.propose(np.ones(2, bool))
+    promised = aligner.predicted.copy()
+    worse = targets + 1.0  # episode 0 measured far worse than before
+    measured = np.stack([worse[0], promised[1]])  # episode 1 exactly as promised
+    aligner._update_trust(np.arange(2), measured, np.ones(2, bool))
+    assert aligner.radius[0] == 0.5 and aligner.radius[1] == 1.0
+    assert aligner.model_error[1] < 1e-12 and aligner.model_error[0] > 0.5
+    aligner._update_trust(np.arange(2), measured, np.ones(2, bool))  # nothing proposed since: nothing judged
+    assert aligner.radius[0] == 0.5
+    aligner.propose(np.ones(2, bool))
+    aligner._update_trust(np.arange(2), worse, np.ones(2, bool))
+    assert aligner.radius[0] == 0.25 and aligner.radius[1] == 0.5  # worse again, both
+    aligner.propose(np.ones(2, bool))
+    aligner._update_trust(np.arange(2), aligner.predicted.copy(), np.ones(2, bool))
+    assert list(aligner.radius) == [0.5, 1.0]  # a move that did what was promised doubles it (to one step at most)

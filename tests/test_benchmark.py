@@ -123,3 +123,16 @@ def test_turbo_goes_on_when_xopt_finds_no_candidate(easy_pairs, monkeypatch):
     trace = run_method("TuRBO", task, dofs0[:1], targets[:1], 4, seed=0, settings=SMALL)
     assert calls["n"] == 4 and np.isfinite(trace.best_wmae).all()
     assert (np.diff(trace.best_wmae[0]) <= 0).all()
+
+
+def test_a_perturbed_machine_is_benchmarked_against_its_calibrated_file(tmp_path, capsys):
+    out = tmp_path / "perturbed"
+    spec = REPO / "beamlines" / "randomization.yaml"
+    argv = ["--beamline", str(SYSTEM1), "--quick", "--methods", "model"]
+    assert benchmark_main([*argv, "--perturb", str(spec), "--out", str(out)]) == 0
+    assert "perturbed by randomization.yaml (machine seed 0)" in (out / "table.md").read_text()
+    surrogate = ["--backend", "surrogate", "--surrogate", str(REPO / "checkpoints" / "surrogates" / "system1_twin.pt")]
+    assert benchmark_main([*argv, *surrogate, "--perturb", str(spec), "--out", str(tmp_path / "s")]) == 2
+    assert "--perturb: the perturbed machine is a traced one" in capsys.readouterr().err
+    assert benchmark_main([*argv, "--perturb", str(tmp_path / "absent.yaml"), "--out", str(tmp_path / "x")]) == 2
+    assert "absent.yaml: cannot read the randomisation spec" in capsys.readouterr().err

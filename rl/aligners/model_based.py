@@ -11,10 +11,18 @@ not be the machine it runs on. At each step, for every episode at once:
 2. it solves for the motor positions whose *predicted* spot is the target, by Levenberg-Marquardt on
    the twin with Jacobians from autograd (a few iterations, adaptive damping), weighting the state
    errors as WMAE does and holding DOFs at their range limits (an active set); the damping keeps the
-   move short (of the many positions that give the target spot, it picks one near q*). The model
-   traces with an unbounded sensor, so its gradients exist even where the real camera's edge, or a
-   machine that differs from the model, would cut the spot;
-3. it moves at most one step per DOF towards that solution; a move whose predicted spot leaves the
+   move short (of the many positions that give the target spot, it picks one near q*). Where that
+   solve ends in a local minimum (the predicted spot still misses the target: with 12 or 30 DOFs
+   and range limits, the semi-axes have several) and the model has so far predicted every
+   measurement to within 5 um, it is solved again from a few random starts around q* and the nearest
+   position that does reach the target is kept: model evaluations cost no beam. (A model that has
+   been wrong is not trusted that far from what was measured: it would jump between branches.)
+   The model reads a spot on the camera's edge as the camera does (clipped moments); where the
+   camera would see nothing, it traces with an unbounded sensor, so its gradients still exist where
+   the real camera's edge, or a machine that differs from the model, would cut the spot;
+3. it moves towards that solution by at most one step per DOF, and by less inside a trust region
+   that halves after a move that made the spot worse and doubles (to one step) after one that did
+   at least half of what the model promised; a move whose predicted spot leaves the
    sensor (further out than the target itself) is halved until it does not, and after a measured
    loss it goes back to the last position where the beam was seen.
 
@@ -31,9 +39,14 @@ import numpy as np
 import torch
 
 from optics_twin.beamline import Beamline
-from rl.env import AlignmentTask
+from rl.env import AlignmentTask, wmae
 
 STATE_WEIGHTS = np.array([0.5, 0.5, 1.0, 1.0])  # WMAE's weights (beta = 2)
+SOLVED_COST = 1e-6  # a solve whose predicted weighted squared error is below this reaches the target (~1 um)
+MIN_RADIUS = 1 / 16  # the trust region never shrinks below this fraction of a step
+RESTART_COST = 1e-4  # ... and one that ends above this (~10 um) is taken for a local minimum and solved again,
+FAITHFUL_WMAE = 0.005  # if every measurement so far was within this (mm) of the model's prediction: far from
+# the positions measured, only a model that has been right can be trusted (a wrong one jumps between branches)
 
 
 def unbounded_sensor(model: Beamline) -> Beamline:
@@ -91,6 +104,8 @@ class ModelAligner:
         iterations: Gauss-Newton iterations of each solve. damping: Levenberg-Marquardt damping, in
             units of (WMAE-weighted mm)^2 per (half-range)^2 of move.
         broyden: correct the model's slopes from the measured moves. n_rays: rays per model trace.
+        restarts: random starts of a solve that ended short of the target, spread ``restart_spread``
+            DOF half-ranges (uniform) around the best position measured so far. seed: their generator.
     """
 
     name = "model (twin, LM + online correction)"
@@ -102,9 +117,15 @@ class ModelAligner:
         damping: float = 1e-3,
         broyden: bool = True,
         n_rays: int | None = None,
+        restarts: int = 8,
+        restart_spread: float = 0.5,
+        seed: int = 0,
     ):
         self.iterations, self.damping, self.broyden, self.n_rays = iterations, damping, broyden, n_rays
+        self.restarts, self.restart_spread = restarts, restart_spread
+        self.rng = np.random.default_rng(seed)
         self.sensor = np.array([model.detector.width, model.detector.height]) / 2
+        self.camera = model  # the model with its real sensor: spots on the edge read as the camera reads them
         self.model = unbounded_sensor(model)
 
     def reset(self, task: AlignmentTask, dofs, states, targets) -> None:
@@ -118,15 +139,44 @@ class ModelAligner:
         self.good_dofs = dofs.copy()  # last position where the beam was seen
         self.lost = np.zeros(n, bool)
         self.correction = np.zeros((n, 4, d))  # B: d (machine - model) / d DOF
-        model_states, _ = self.model.state(dofs, n_rays=self.n_rays)
-        self.mismatch = states - model_states  # e at the current position
+        self.mismatch = states - self._model_states(dofs)[0]  # e at the current position
         self.cost = _cost(states, targets)  # the best (weighted squared) error measured so far
+        self.radius = np.ones(n)  # trust region: the longest move, in steps per DOF
+        self.predicted = np.zeros((n, 4))  # what the model expected of the last proposed move
+        self.model_error = np.full(n, np.inf)  # the worst WMAE (mm) between a measurement and its prediction
+        self.proposed = np.zeros(n, bool)  # the last move came from a model solve (not a return after a loss)
+        self.before = np.zeros(n)  # the measured cost where that move started
+        self.goal = np.full((n, d), np.nan)  # the last solve's answer: a restart refines it before it looks elsewhere
         self.anchor = dofs.copy()  # where predictions start from: the best position measured so far
         self.anchor_mismatch = self.mismatch.copy()
 
+    def _near_edge(self, states):
+        """Rows whose (unbounded) spot reaches within two semi-axes of the sensor's edge."""
+        return (np.abs(states[:, :2]) + 2.0 * states[:, 2:] > self.sensor).any(1)
+
+    def _model_states(self, q):
+        """The model's reading at q (m, D) and where it has one: the camera's where it sees the beam, else
+        the unbounded trace."""
+        s, valid = self.model.state(q, n_rays=self.n_rays)
+        edge = np.flatnonzero(self._near_edge(s))
+        if len(edge):
+            seen, seen_valid = self.camera.state(q[edge], n_rays=self.n_rays)
+            s[edge[seen_valid]] = seen[seen_valid]
+        return s, valid
+
+    def _model_jacobian(self, q):
+        """:func:`model_jacobian` of the model as :meth:`_model_states` reads it."""
+        s, valid, jac = model_jacobian(self.model, q, self.n_rays)
+        edge = np.flatnonzero(self._near_edge(s))
+        if len(edge):
+            seen, seen_valid, seen_jac = model_jacobian(self.camera, q[edge], self.n_rays)
+            use = edge[seen_valid]
+            s[use], jac[use] = seen[seen_valid], seen_jac[seen_valid]
+        return s, valid, jac
+
     def _predicted(self, idx, q):
         """Predicted machine states at positions q (m, D) for episodes idx, with their model Jacobians."""
-        s, valid, jac = model_jacobian(self.model, q, self.n_rays)
+        s, valid, jac = self._model_jacobian(q)
         offset = q - self.anchor[idx]
         correction = self.correction[idx]
         return s + self.anchor_mismatch[idx] + np.einsum("bcd,bd->bc", correction, offset), valid, jac + correction
@@ -138,13 +188,38 @@ class ModelAligner:
         idx = np.flatnonzero(active & ~self.lost)
         if len(idx) == 0:
             return actions
-        start = self.anchor[idx]
-        q = start.copy()
+        # a model that has been right can plan from where the motors stand (through positions worse than q*)
+        faithful = self.model_error[idx] <= FAITHFUL_WMAE
+        start = np.where(faithful[:, None], self.dofs[idx], self.anchor[idx])
+        self.before[idx] = np.where(faithful, _cost(self.states[idx], self.targets[idx]), self.cost[idx])
+        q, cost, first = self._solve(idx, start.copy())
+        stuck = (q == start).all(1)  # the model found no better point: take its first Gauss-Newton step anyway
+        q[stuck] = first[stuck]
+        short = np.flatnonzero((cost > RESTART_COST) & faithful)
+        if self.restarts and len(short):  # a local minimum: solve again from random starts around q*
+            q[short], cost[short] = self._restart(idx[short], start[short], q[short], cost[short])
+        self.goal[idx] = q
+        move = np.clip(q - start, -self.step, self.step)
+        move /= np.maximum(np.abs(move / self.step).max(1) / self.radius[idx], 1.0)[:, None]  # the trust region
+        for _ in range(4):  # shrink a move the model predicts would take the spot off the sensor
+            predicted, valid, _ = self._predicted(idx, start + move)
+            allowed = np.maximum(self.sensor, np.abs(self.targets[idx, :2]) + 0.05)  # never beyond the target
+            keeps = valid & (np.abs(predicted[:, :2]) <= allowed).all(1)
+            if keeps.all():
+                break
+            move[~keeps] *= 0.5
+        self.predicted[idx] = np.where(valid[:, None], predicted, np.inf)
+        self.proposed[idx] = True
+        actions[idx] = np.clip((start + move - self.dofs[idx]) / self.step, -1.0, 1.0)
+        return actions
+
+    def _solve(self, idx, q, iterations=None):
+        """Levenberg-Marquardt from q (m, D) for episodes idx: the solution, its predicted cost, first step."""
         damping = np.full(len(idx), self.damping)
         predicted, valid, jac = self._predicted(idx, q)
-        cost = _cost(predicted, self.targets[idx])
+        cost = np.where(valid, _cost(predicted, self.targets[idx]), np.inf)
         first = None
-        for _ in range(self.iterations):  # Levenberg-Marquardt: solve predicted(q) = target near where we stand
+        for _ in range(iterations or self.iterations):
             trial = _bounded_step(jac, predicted - self.targets[idx], self.scale, damping, q, self.low, self.high)
             first = trial if first is None else first
             trial_predicted, trial_valid, trial_jac = self._predicted(idx, trial)
@@ -157,22 +232,46 @@ class ModelAligner:
                 trial_jac[better],
             )
             damping = np.where(better, damping * 0.3, damping * 10.0)
-        stuck = (q == start).all(1)  # the model found no better point: take its first Gauss-Newton step anyway
-        q[stuck] = first[stuck]
-        move = np.clip(q - start, -self.step, self.step)
-        for _ in range(4):  # shrink a move the model predicts would take the spot off the sensor
-            predicted, valid, _ = self._predicted(idx, start + move)
-            allowed = np.maximum(self.sensor, np.abs(self.targets[idx, :2]) + 0.05)  # never beyond the target
-            keeps = valid & (np.abs(predicted[:, :2]) <= allowed).all(1)
-            if keeps.all():
-                break
-            move[~keeps] *= 0.5
-        actions[idx] = np.clip((start + move - self.dofs[idx]) / self.step, -1.0, 1.0)
-        return actions
+        return q, cost, first
+
+    def _restart(self, idx, start, q, cost):
+        """Solves from ``restarts`` random starts around ``start`` for episodes idx (batched); per episode,
+        the nearest solution that reaches the target, else the lowest predicted cost (``q`` if none is lower)."""
+        r, m = self.restarts, len(idx)
+        spread = self.restart_spread * self.scale
+        starts = start[None] + self.rng.uniform(-1.0, 1.0, (r, m, start.shape[1])) * spread
+        starts[0] = np.where(np.isfinite(self.goal[idx]), self.goal[idx], starts[0])  # the last solve's answer
+        starts = np.clip(starts, self.low, self.high).reshape(r * m, -1)
+        tried, tried_cost, _ = self._solve(np.tile(idx, r), starts, 2 * self.iterations)
+        candidates = np.concatenate([q[None], tried.reshape(r, m, -1)])  # (r + 1, m, D)
+        costs = np.concatenate([cost[None], tried_cost.reshape(r, m)])
+        distance = (((candidates - start[None]) / self.scale) ** 2).sum(-1)
+        score = np.where(costs <= SOLVED_COST, distance, np.inf)
+        pick = np.where(np.isfinite(score).any(0), score.argmin(0), costs.argmin(0))
+        cols = np.arange(m)
+        return candidates[pick, cols], costs[pick, cols]
+
+    def _update_trust(self, idx, states, valid):
+        """Halve the trust region of a model move that made things worse, unforeseen (or lost the beam);
+        double it, up to one step, where the measurement did at least half of what the model promised."""
+        judged = self.proposed[idx]
+        actual = np.where(valid, _cost(states, self.targets[idx]), np.inf)
+        before, promised = self.before[idx], _cost(self.predicted[idx], self.targets[idx])
+        error = np.where(valid, wmae(states, self.predicted[idx]), np.inf)
+        first = judged & np.isinf(self.model_error[idx]) & valid
+        self.model_error[idx[first]] = error[first]
+        self.model_error[idx[judged]] = np.maximum(self.model_error[idx[judged]], error[judged])
+        surprised = actual > promised + 0.25 * np.abs(before - promised) + 1e-9  # the model did not see it coming
+        worse = judged & (actual > before) & surprised
+        good = judged & (before - actual >= 0.5 * (before - promised))
+        self.radius[idx[worse]] = np.maximum(self.radius[idx[worse]] * 0.5, MIN_RADIUS)
+        self.radius[idx[good & ~worse]] = np.minimum(self.radius[idx[good & ~worse]] * 2.0, 1.0)
+        self.proposed[idx] = False
 
     def observe(self, active, dofs, states, valid) -> None:
         idx = np.flatnonzero(active)
         seen = idx[valid]
+        self._update_trust(idx, states, valid)
         previous_dofs = self.dofs[seen].copy()
         previous_mismatch = self.mismatch[seen].copy()
         self.dofs[idx] = dofs
@@ -181,7 +280,7 @@ class ModelAligner:
         self.good_dofs[seen] = dofs[valid]
         if len(seen) == 0:
             return
-        model_states, model_valid = self.model.state(dofs[valid], n_rays=self.n_rays)
+        model_states, model_valid = self._model_states(dofs[valid])
         mismatch = np.where(model_valid[:, None], states[valid] - model_states, previous_mismatch)
         if self.broyden:
             dq = dofs[valid] - previous_dofs
