@@ -43,6 +43,7 @@ from rl.env import AlignmentTask, wmae
 
 STATE_WEIGHTS = np.array([0.5, 0.5, 1.0, 1.0])  # WMAE's weights (beta = 2)
 SOLVED_COST = 1e-6  # a solve whose predicted weighted squared error is below this reaches the target (~1 um)
+EDGE_MARGIN = 0.05  # mm: how far inside the sensor's edge an unproven model aims
 MIN_RADIUS = 1 / 16  # the trust region never shrinks below this fraction of a step
 RESTART_COST = 1e-4  # ... and one that ends above this (~10 um) is taken for a local minimum and solved again,
 FAITHFUL_WMAE = 0.005  # if every measurement so far was within this (mm) of the model's prediction: far from
@@ -192,7 +193,14 @@ class ModelAligner:
         faithful = self.model_error[idx] <= FAITHFUL_WMAE
         start = np.where(faithful[:, None], self.dofs[idx], self.anchor[idx])
         self.before[idx] = np.where(faithful, _cost(self.states[idx], self.targets[idx]), self.cost[idx])
-        q, cost, first = self._solve(idx, start.copy())
+        # until the model has proven right, aim edge targets a margin inside the sensor: a wrong model
+        # aiming at a spot 0.02 mm from the edge walks it off (a 0.05 mm margin costs at most 0.025 mm of WMAE)
+        aim = self.targets[idx].copy()
+        inside = self.sensor - EDGE_MARGIN
+        centre = aim[:, :2]
+        pull = ~faithful[:, None] & (np.abs(centre) > inside) & (np.abs(centre) <= self.sensor)  # on the sensor
+        aim[:, :2] = np.where(pull, np.clip(centre, -inside, inside), centre)
+        q, cost, first = self._solve(idx, start.copy(), aim)
         stuck = (q == start).all(1)  # the model found no better point: take its first Gauss-Newton step anyway
         q[stuck] = first[stuck]
         short = np.flatnonzero((cost > RESTART_COST) & faithful)
@@ -213,17 +221,18 @@ class ModelAligner:
         actions[idx] = np.clip((start + move - self.dofs[idx]) / self.step, -1.0, 1.0)
         return actions
 
-    def _solve(self, idx, q, iterations=None):
-        """Levenberg-Marquardt from q (m, D) for episodes idx: the solution, its predicted cost, first step."""
+    def _solve(self, idx, q, targets, iterations=None):
+        """Levenberg-Marquardt from q (m, D) towards ``targets`` (m, 4) for episodes idx: the solution, its
+        predicted cost, first step."""
         damping = np.full(len(idx), self.damping)
         predicted, valid, jac = self._predicted(idx, q)
-        cost = np.where(valid, _cost(predicted, self.targets[idx]), np.inf)
+        cost = np.where(valid, _cost(predicted, targets), np.inf)
         first = None
         for _ in range(iterations or self.iterations):
-            trial = _bounded_step(jac, predicted - self.targets[idx], self.scale, damping, q, self.low, self.high)
+            trial = _bounded_step(jac, predicted - targets, self.scale, damping, q, self.low, self.high)
             first = trial if first is None else first
             trial_predicted, trial_valid, trial_jac = self._predicted(idx, trial)
-            trial_cost = np.where(trial_valid, _cost(trial_predicted, self.targets[idx]), np.inf)
+            trial_cost = np.where(trial_valid, _cost(trial_predicted, targets), np.inf)
             better = trial_cost < cost
             q[better], cost[better], predicted[better], jac[better] = (
                 trial[better],
@@ -242,7 +251,9 @@ class ModelAligner:
         starts = start[None] + self.rng.uniform(-1.0, 1.0, (r, m, start.shape[1])) * spread
         starts[0] = np.where(np.isfinite(self.goal[idx]), self.goal[idx], starts[0])  # the last solve's answer
         starts = np.clip(starts, self.low, self.high).reshape(r * m, -1)
-        tried, tried_cost, _ = self._solve(np.tile(idx, r), starts, 2 * self.iterations)
+        tried, tried_cost, _ = self._solve(
+            np.tile(idx, r), starts, np.tile(self.targets[idx], (r, 1)), 2 * self.iterations
+        )
         candidates = np.concatenate([q[None], tried.reshape(r, m, -1)])  # (r + 1, m, D)
         costs = np.concatenate([cost[None], tried_cost.reshape(r, m)])
         distance = (((candidates - start[None]) / self.scale) ** 2).sum(-1)
