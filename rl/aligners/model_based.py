@@ -22,7 +22,8 @@ not be the machine it runs on. At each step, for every episode at once:
    the real camera's edge, or a machine that differs from the model, would cut the spot;
 3. it moves towards that solution by at most one step per DOF, and by less inside a trust region
    that halves after a move that made the spot worse and doubles (to one step) after one that did
-   at least half of what the model promised; a move whose predicted spot leaves the
+   at least half of what the model promised; until the model has proven right, a target on the
+   sensor within 0.05 mm of its edge is aimed 0.05 mm inside it; a move whose predicted spot leaves the
    sensor (further out than the target itself) is halved until it does not, and after a measured
    loss it goes back to the last position where the beam was seen.
 
@@ -43,11 +44,11 @@ from rl.env import AlignmentTask, wmae
 
 STATE_WEIGHTS = np.array([0.5, 0.5, 1.0, 1.0])  # WMAE's weights (beta = 2)
 SOLVED_COST = 1e-6  # a solve whose predicted weighted squared error is below this reaches the target (~1 um)
-EDGE_MARGIN = 0.05  # mm: how far inside the sensor's edge an unproven model aims
-MIN_RADIUS = 1 / 16  # the trust region never shrinks below this fraction of a step
 RESTART_COST = 1e-4  # ... and one that ends above this (~10 um) is taken for a local minimum and solved again,
 FAITHFUL_WMAE = 0.005  # if every measurement so far was within this (mm) of the model's prediction: far from
 # the positions measured, only a model that has been right can be trusted (a wrong one jumps between branches)
+EDGE_MARGIN = 0.05  # mm: how far inside the sensor's edge an unproven model aims
+MIN_RADIUS = 1 / 16  # the trust region never shrinks below this fraction of a step
 
 
 def unbounded_sensor(model: Beamline) -> Beamline:
@@ -106,7 +107,7 @@ class ModelAligner:
             units of (WMAE-weighted mm)^2 per (half-range)^2 of move.
         broyden: correct the model's slopes from the measured moves. n_rays: rays per model trace.
         restarts: random starts of a solve that ended short of the target, spread ``restart_spread``
-            DOF half-ranges (uniform) around the best position measured so far. seed: their generator.
+            DOF half-ranges (uniform) around where the solve started. seed: their generator.
     """
 
     name = "model (twin, LM + online correction)"
@@ -175,12 +176,17 @@ class ModelAligner:
             s[use], jac[use] = seen[seen_valid], seen_jac[seen_valid]
         return s, valid, jac
 
-    def _predicted(self, idx, q):
-        """Predicted machine states at positions q (m, D) for episodes idx, with their model Jacobians."""
-        s, valid, jac = self._model_jacobian(q)
+    def _predicted(self, idx, q, jacobian=True):
+        """Predicted machine states at positions q (m, D) for episodes idx, with their model Jacobians
+        (None without ``jacobian``: no backward passes)."""
+        if jacobian:
+            s, valid, jac = self._model_jacobian(q)
+        else:
+            (s, valid), jac = self._model_states(q), None
         offset = q - self.anchor[idx]
         correction = self.correction[idx]
-        return s + self.anchor_mismatch[idx] + np.einsum("bcd,bd->bc", correction, offset), valid, jac + correction
+        predicted = s + self.anchor_mismatch[idx] + np.einsum("bcd,bd->bc", correction, offset)
+        return predicted, valid, (jac + correction if jacobian else None)
 
     def propose(self, active: np.ndarray) -> np.ndarray:
         actions = np.zeros_like(self.dofs)
@@ -210,7 +216,7 @@ class ModelAligner:
         move = np.clip(q - start, -self.step, self.step)
         move /= np.maximum(np.abs(move / self.step).max(1) / self.radius[idx], 1.0)[:, None]  # the trust region
         for _ in range(4):  # shrink a move the model predicts would take the spot off the sensor
-            predicted, valid, _ = self._predicted(idx, start + move)
+            predicted, valid, _ = self._predicted(idx, start + move, jacobian=False)
             allowed = np.maximum(self.sensor, np.abs(self.targets[idx, :2]) + 0.05)  # never beyond the target
             keeps = valid & (np.abs(predicted[:, :2]) <= allowed).all(1)
             if keeps.all():
@@ -269,9 +275,8 @@ class ModelAligner:
         actual = np.where(valid, _cost(states, self.targets[idx]), np.inf)
         before, promised = self.before[idx], _cost(self.predicted[idx], self.targets[idx])
         error = np.where(valid, wmae(states, self.predicted[idx]), np.inf)
-        first = judged & np.isinf(self.model_error[idx]) & valid
-        self.model_error[idx[first]] = error[first]
-        self.model_error[idx[judged]] = np.maximum(self.model_error[idx[judged]], error[judged])
+        known = self.model_error[idx]
+        self.model_error[idx[judged]] = np.where(np.isinf(known), error, np.maximum(known, error))[judged]
         surprised = actual > promised + 0.25 * np.abs(before - promised) + 1e-9  # the model did not see it coming
         worse = judged & (actual > before) & surprised
         good = judged & (before - actual >= 0.5 * (before - promised))
