@@ -34,6 +34,7 @@ import torch
 import yaml
 
 from optics_twin.beamline import Beamline
+from optics_twin.calibrate.errors import wmae
 from optics_twin.calibrate.model import GROUPS, CalibrationModel
 from optics_twin.schema import BeamlineError
 
@@ -151,6 +152,24 @@ class RandomizedBeamline:
         if rng is not None and self.spec.noise.any():
             states = np.where(valid[:, None], states + rng.standard_normal(states.shape) * self.spec.noise, 0.0)
         return states, valid
+
+
+def spot_spread(beamline: Beamline, spec: RandomizationSpec, samples: int = 400, seed: int = 0) -> np.ndarray:
+    """How far the spec's machines put the spot from the file's: WMAE (mm) between the file's state and
+    one randomised machine's (readout noise included) at the same DOFs, one machine per sample, DOFs
+    uniform in the ranges, for the samples where both see the beam.
+
+    Compare it with the calibration's residual on its own samples: a spec whose spread is far below the
+    residual does not cover the machine; one far above it asks a policy for robustness no machine needs.
+    """
+    randomized = RandomizedBeamline(beamline, spec)
+    rng = np.random.default_rng(seed)
+    low, high = beamline.dof_bounds
+    dofs = rng.uniform(low, high, (samples, len(low)))
+    centre, centre_valid = randomized.state(dofs, np.zeros((samples, randomized.model.size)))
+    drawn, drawn_valid = randomized.state(dofs, randomized.draw(rng, samples), rng)
+    both = centre_valid & drawn_valid
+    return wmae(drawn[both], centre[both])
 
 
 class RandomizedBackend:

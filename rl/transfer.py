@@ -4,6 +4,7 @@
     python -m rl.transfer matrix --system system1 --agents nominal=checkpoints/agents/system1-attention-42.pt \\
         calibrated=runs/transfer-system1-calibrated/best.pt
     python -m rl.transfer matrix --system system1 --quick     # small, for CI
+    python -m rl.transfer spread --system system1 --spec beamlines/randomization_narrow.yaml
 
 The protocol (docs/sim2real.md). Each ``../shared/reference/<system>_zemax.npz`` is split once, by a
 fixed seed, into a *calibration part* (``--calibration-samples``, 300 by default: what a user would
@@ -19,6 +20,9 @@ column, and reports per cell: coverage and avg(k) at epsilon 0.05 and 0.1 within
 (the paper's first-hit metric), coverage when the spot must also *stay* within epsilon for three
 consecutive readings, and the fraction of episodes that lost the beam. Markdown, CSV and a plot go to
 ``results/transfer/<system>/`` (or ``--out``).
+
+``spread`` sizes a randomisation spec before training on it: how far its machines move the spot from
+the calibrated twin's, beside the twin's residual on the calibration part (never the machine part).
 """
 
 from __future__ import annotations
@@ -111,14 +115,37 @@ def prepare(paths: Paths, seed: int = 0, quick: bool = False) -> dict:
     return {"machine_heldout_wmae": checkpoint["report"]["wmae_mean"], "machine_report": checkpoint["report"]}
 
 
+def calibration_part(paths: Paths) -> Dataset:
+    """The calibration part of the one split: the only samples a calibration or a spec may look at."""
+    data = read_dataset(paths.data, load(paths.beamline))
+    calibration_rows, _ = split_indices(len(data.dofs), paths.calibration_samples)
+    return subset(data, calibration_rows, f"calibration part of split {SPLIT_SEED}")
+
+
+def spread_report(paths: Paths, spec_path: str, samples: int, seed: int) -> dict:
+    """WMAE figures (mm): the spec's spread around the calibrated twin, and the twin's residual on the
+    calibration part, so that a spec can be sized from what calibration left (docs/sim2real.md)."""
+    from optics_twin.calibrate.errors import wmae
+    from optics_twin.randomize import RandomizationSpec, spot_spread
+
+    twin = load(paths.calibrated)
+    spread = spot_spread(twin, RandomizationSpec.read(spec_path), samples, seed)
+    part = calibration_part(paths)
+    predicted, valid = RaytraceBackend(twin).state(part.dofs)
+    both = valid & part.valid
+    residual = wmae(predicted[both], part.states[both])
+    return {"spread": _quantiles(spread), "residual": _quantiles(residual), "samples": (len(spread), len(residual))}
+
+
+def _quantiles(values: np.ndarray) -> dict:
+    return {"median": float(np.median(values)), "mean": float(values.mean()), "p90": float(np.quantile(values, 0.9))}
+
+
 def refit_twin_size_readout(paths: Paths) -> dict:
     """Refit the calibrated twin's empirical size readout on the calibration part (its geometry kept)."""
     from optics_twin.calibrate import refit_size_readout, save
 
-    beamline = load(paths.beamline)
-    data = read_dataset(paths.data, beamline)
-    calibration_rows, _ = split_indices(len(data.dofs), paths.calibration_samples)
-    part = subset(data, calibration_rows, f"calibration part of split {SPLIT_SEED}")
+    part = calibration_part(paths)
     raw, _ = refit_size_readout(
         load(paths.calibrated), part, f"python -m rl.transfer size-readout --system {paths.system}"
     )
@@ -255,8 +282,9 @@ def build_parser() -> cli.Parser:
     parser = cli.Parser(prog="python -m rl.transfer", description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "command",
-        choices=["prepare", "size-readout", "matrix"],
-        help="make the machine and twin; refit only the twin's size readout (on the calibration part); or evaluate",
+        choices=["prepare", "size-readout", "matrix", "spread"],
+        help="make the machine and twin; refit only the twin's size readout (on the calibration part); evaluate; "
+        "or size a randomisation spec against the twin's residual",
     )
     parser.add_argument("--system", choices=["system1", "system2"], default="system1", help="which beamline")
     parser.add_argument("--calibration-samples", type=cli.at_least(10), default=300, help="samples a user measures")
@@ -273,7 +301,9 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--max-k", type=cli.positive_int, default=max(MAX_KS), help="steps per episode")
     parser.add_argument("--out", type=cli.output_folder, help="output folder (default results/transfer/<system>)")
     parser.add_argument("--quick", action="store_true", help="tiny settings for CI")
-    parser.add_argument("--seed", type=cli.seed, default=0, help="seed of the fits in prepare")
+    parser.add_argument("--seed", type=cli.seed, default=0, help="seed of the fits in prepare and of spread's draws")
+    parser.add_argument("--spec", default="beamlines/randomization_narrow.yaml", help="randomisation spec, for spread")
+    parser.add_argument("--samples", type=cli.positive_int, default=400, help="random configurations, for spread")
     return parser
 
 
@@ -293,13 +323,24 @@ def main(argv: list[str] | None = None) -> int:
             print(f"calibrated twin {paths.calibrated} (on the {args.calibration_samples}-sample calibration part)")
             return 0
         if args.command == "size-readout":
-            if not paths.data.is_file() or not paths.calibrated.is_file():
-                raise BeamlineError(f"{paths.data} and {paths.calibrated} are both needed (make the twin with prepare)")
+            _need_data_and_twin(paths)
             fitted = refit_twin_size_readout(paths)
             residual = fitted["mean_abs_size_residual_mm"]
             print(
                 f"{paths.calibrated}: size readout refitted on {fitted['samples']} calibration samples; mean |size "
                 f"residual| {residual['before']:.4f} -> {residual['after']:.4f} mm"
+            )
+            return 0
+        if args.command == "spread":
+            _need_data_and_twin(paths)
+            report = spread_report(paths, args.spec, args.samples, args.seed)
+            lines = (("spread", "spot moved by a draw of the spec"), ("residual", "twin against its calibration part"))
+            for key, what in lines:
+                f = report[key]
+                print(f"{what:<34} WMAE median {f['median']:.4f}  mean {f['mean']:.4f}  p90 {f['p90']:.4f} mm")
+            print(
+                f"({args.spec} around {paths.calibrated}: {report['samples'][0]} randomised configurations with a "
+                f"beam; {report['samples'][1]} calibration samples)"
             )
             return 0
         for needed in (paths.calibrated, paths.machine):
@@ -341,6 +382,11 @@ def main(argv: list[str] | None = None) -> int:
     command = "python -m rl.transfer " + shlex.join(argv if argv is not None else sys.argv[1:])
     (out / "command.txt").write_text(f"{command}\n# {time.perf_counter() - started:.0f} s\n")
     return 0
+
+
+def _need_data_and_twin(paths: Paths) -> None:
+    if not paths.data.is_file() or not paths.calibrated.is_file():
+        raise BeamlineError(f"{paths.data} and {paths.calibrated} are both needed (make the twin with prepare)")
 
 
 def average_seeds(rows: list[dict]) -> list[dict]:

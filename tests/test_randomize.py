@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import optics_twin
-from optics_twin.randomize import RandomizationSpec, RandomizedBackend, RandomizedBeamline
+from optics_twin.randomize import RandomizationSpec, RandomizedBackend, RandomizedBeamline, spot_spread
 from optics_twin.schema import BeamlineError
 from rl.env import BeamlineAlignVector
 from tests.conftest import REPO
@@ -61,6 +61,17 @@ def test_each_environment_gets_its_own_machine_each_episode():
     for _ in range(4):  # episodes of two steps end and restart: new machines for them
         envs.step(np.zeros((3, 12)))
     assert not np.allclose(backend.configurations, first)
+
+
+def test_a_spec_without_errors_spreads_nothing_and_small_errors_spread_in_proportion():
+    beamline = optics_twin.load(REPO / "beamlines" / "system1.yaml")
+    assert np.abs(spot_spread(beamline, RandomizationSpec.parse({}), samples=64)).max() < 1e-9
+    spreads = [
+        np.median(spot_spread(beamline, RandomizationSpec.parse({"poses": {"tilt": t}}), samples=64))
+        for t in (0.002, 0.001)
+    ]
+    assert spreads[0] > 0.01  # 2 mdeg on every mirror moves a 1.5 m lever's spot by tens of um
+    assert 0.4 < spreads[1] / spreads[0] < 0.6  # the same draws at half the width: a linear response
 
 
 @pytest.mark.parametrize(

@@ -6,7 +6,7 @@ import pytest
 from optics_twin.backends import SurrogateBackend
 from optics_twin.beamline import load
 from optics_twin.schema import BeamlineError
-from rl.transfer import cell_metrics, main, split_indices
+from rl.transfer import REFERENCE, cell_metrics, main, split_indices
 from tests.conftest import REPO
 
 
@@ -86,3 +86,13 @@ def test_a_missing_checkpoint_is_a_named_error(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(REPO)
     assert main(["matrix", "--quick", "--agents", "x=nope.pt", "--out", str(tmp_path / "m")]) == 2
     assert "nope.pt" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(not (REPO / REFERENCE / "system1_zemax.npz").is_file(), reason="../shared/reference is absent")
+def test_spread_sets_a_spec_beside_the_twins_residual_on_its_calibration_part(monkeypatch, capsys):
+    monkeypatch.chdir(REPO)
+    assert main(["spread", "--spec", "beamlines/randomization_narrow.yaml", "--samples", "40"]) == 0
+    out = capsys.readouterr().out
+    spread, residual = (float(line.split("median")[1].split()[0]) for line in out.splitlines()[:2])
+    assert 0.005 < residual < 0.05  # the 300-sample twin: ~13 um median on its calibration samples
+    assert residual < spread < 0.1
