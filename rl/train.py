@@ -280,16 +280,21 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
     return run_dir
 
 
-def plot_learning_curves(run_dirs: list[Path], path: Path, title: str | None = None) -> Path:
-    """Evaluation coverage (markers) and smoothed training success against environment steps, per run."""
+def plot_learning_curves(
+    run_dirs: list[Path], path: Path, title: str | None = None, labels: list[str] | None = None
+) -> Path:
+    """Evaluation coverage (markers) and smoothed training success against environment steps, per run;
+    ``labels`` name the runs (default: the actor, the seed and what differs from the paper's settings)."""
     import matplotlib
     from matplotlib.figure import Figure  # drawn straight to a file: no pyplot, no backend switched
 
     fig = Figure(figsize=(7, 4))
     ax = fig.subplots()
-    for run_dir, color in zip(run_dirs, matplotlib.rcParams["axes.prop_cycle"].by_key()["color"], strict=False):
+    colors = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, (run_dir, color) in enumerate(zip(run_dirs, colors, strict=False)):
         rows = list(csv.DictReader(open(Path(run_dir) / "metrics.csv")))
         config = json.loads((Path(run_dir) / "config.json").read_text())
+        label = labels[i] if labels else _run_label(config)
         train_rows = [r for r in rows if r["kind"] == "train" and r["success"] != ""]
         if train_rows:
             steps = np.array([int(r["step"]) for r in train_rows])
@@ -304,10 +309,9 @@ def plot_learning_curves(run_dirs: list[Path], path: Path, title: str | None = N
             "o-",
             color=color,
             ms=3,
-            label=f"{config['agent']}{'' if config['ddpg'].get('clip_target') else ', no target clip'}: eval coverage "
-            f"(eps {config['eval_epsilon']}, {config['eval_max_steps']} steps)",
+            label=f"{label}: eval coverage (eps {config['eval_epsilon']}, {config['eval_max_steps']} steps)",
         )
-    ax.plot([], [], color="0.5", lw=0.8, alpha=0.5, label=f"training success (eps {config['epsilon']}), smoothed")
+    ax.plot([], [], color="0.5", lw=0.8, alpha=0.5, label="training success (at its run's training eps), smoothed")
     ax.set_xlabel("environment steps")
     ax.set_ylabel("fraction")
     ax.set_ylim(0, 1)
@@ -317,6 +321,20 @@ def plot_learning_curves(run_dirs: list[Path], path: Path, title: str | None = N
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     return path
+
+
+def _run_label(config: dict) -> str:
+    """The actor, the seed, and the settings that differ from the paper's (sigma 0.1, training eps 0.05)."""
+    parts = [config["agent"], f"seed {config['seed']}"]
+    if not config["ddpg"].get("clip_target"):
+        parts.append("no target clip")
+    if config["ddpg"].get("sigma", 0.1) != 0.1:
+        parts.append(f"sigma {config['ddpg']['sigma']}")
+    if config.get("epsilon", 0.05) != 0.05:
+        parts.append(f"train eps {config['epsilon']}")
+    if config.get("randomize"):
+        parts.append(f"DR {Path(config['randomize']).stem}")
+    return ", ".join(parts)
 
 
 def plot_learning_curve(run_dir: Path) -> Path:
