@@ -130,6 +130,8 @@ def spread_report(paths: Paths, spec_path: str, samples: int, seed: int) -> dict
 
     twin = load(paths.calibrated)
     spread = spot_spread(twin, RandomizationSpec.read(spec_path), samples, seed)
+    if not len(spread):
+        raise BeamlineError(f"{spec_path}: no random configuration of {paths.calibrated} saw the beam; raise --samples")
     part = calibration_part(paths)
     predicted, valid = RaytraceBackend(twin).state(part.dofs)
     both = valid & part.valid
