@@ -324,13 +324,13 @@ def plot_learning_curves(
 
 
 def _run_label(config: dict) -> str:
-    """The actor, the seed, and the settings that differ from the paper's (sigma 0.1, training eps 0.05)."""
+    """The actor, the seed, and the noise and training eps where they differ from the defaults (the paper's)."""
     parts = [config["agent"], f"seed {config['seed']}"]
     if not config["ddpg"].get("clip_target"):
         parts.append("no target clip")
-    if config["ddpg"].get("sigma", 0.1) != 0.1:
+    if config["ddpg"].get("sigma", DDPGConfig.sigma) != DDPGConfig.sigma:
         parts.append(f"sigma {config['ddpg']['sigma']}")
-    if config.get("epsilon", 0.05) != 0.05:
+    if config.get("epsilon", TrainConfig.epsilon) != TrainConfig.epsilon:
         parts.append(f"train eps {config['epsilon']}")
     if config.get("randomize"):
         parts.append(f"DR {Path(config['randomize']).stem}")
