@@ -88,7 +88,7 @@ def updates_per_second(n_dofs: int, updates: int) -> float:
     start = time.perf_counter()
     for _ in range(updates):
         batch = buffer.sample(256, rng, reward, terminated)
-        agent.normaliser.update(torch.as_tensor(np.concatenate([batch["states"], batch["goals"]], 1)))
+        agent.normaliser.update(agent.inputs(batch["states"], batch["goals"]))
         agent.update(batch, with_info=False)
     return updates / (time.perf_counter() - start)
 

@@ -24,7 +24,7 @@ def save(path: str | Path, agent: DDPG, config: dict, beamline, extra: dict) -> 
         {
             "format": FORMAT,
             "agent_kind": agent.agent,
-            "in_dim": agent.normaliser.mean.numel(),
+            "in_dim": agent.in_dim,
             "n_actions": agent.n_actions,
             "agent": agent.state_dict(),
             "config": config,

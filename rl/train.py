@@ -229,7 +229,7 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
                 updates_due += config.updates_per_step * config.num_envs
                 while updates_due >= 1.0:
                     batch = buffer.sample(config.ddpg.batch_size, rng, envs.compute_reward, envs.compute_terminated)
-                    agent.normaliser.update(torch.as_tensor(np.concatenate([batch["states"], batch["goals"]], 1)))
+                    agent.normaliser.update(agent.inputs(batch["states"], batch["goals"]))
                     updates_due -= 1.0
                     losses = agent.update(batch, with_info=updates_due < 1.0) or losses
                     updates += 1
@@ -334,6 +334,8 @@ def _run_label(config: dict) -> str:
         parts.append(f"train eps {config['epsilon']}")
     if config.get("randomize"):
         parts.append(f"DR {Path(config['randomize']).stem}")
+    if config["ddpg"].get("goal_error"):
+        parts.append("goal error")
     return ", ".join(parts)
 
 
@@ -377,6 +379,8 @@ OPTIONS = {  # option: (type that checks its range, help with its unit)
     "tau": (cli.probability, "soft target update rate"),
     "sigma": (cli.nonnegative_float, "exploration noise, standard deviation of the action"),
     "batch_size": (cli.positive_int, "transitions per gradient update"),
+    "goal_error": (None, "give actor and critic the goal error s_e - spot and tanh of it over --goal-error-scale"),
+    "goal_error_scale": (cli.positive_float, "scale of the fine copy of the goal error, mm (with --goal-error)"),
     "clip_target": (None, "clip the critic's TD targets at 0, the most any return can be (rewards are never positive)"),
 }
 

@@ -255,3 +255,34 @@ def test_resuming_a_run_made_before_the_clip_keeps_it_off(tmp_path):
     (run / "config.json").write_text(json.dumps(config))
     parsed = parse_args(["--resume", str(run)])[0]
     assert parsed.ddpg.clip_target is False and parsed.ddpg.hidden == 32
+
+
+def test_goal_error_input_is_the_goal_minus_the_spot_whatever_else_the_state_holds():
+    """With ``goal_error`` the networks see ``s_e - spot`` and ``tanh((s_e - spot) / scale)`` after ``x``;
+    the spot is the state's first four numbers even when motor positions follow it, and the error is
+    recomputed from whatever goal is given (so HER's relabelled goals get their own error)."""
+    rng = np.random.default_rng(1)
+    spot, dofs, goal = rng.normal(size=(5, 4)), rng.uniform(-1, 1, (5, 12)), rng.normal(size=(5, 4))
+    states = np.concatenate([spot, dofs], 1)
+    agent = DDPG("attention", 20, 12, DDPGConfig(hidden=16, goal_error=True, goal_error_scale=0.25))
+    x = agent.inputs(states, goal).numpy()
+    error = goal - spot
+    assert x.shape == (5, 28)
+    assert np.allclose(x[:, :20], np.concatenate([states, goal], 1), atol=1e-6)
+    assert np.allclose(x[:, 20:24], error, atol=1e-6)
+    assert np.allclose(x[:, 24:], np.tanh(error / 0.25), atol=1e-6)
+    assert agent.normaliser.mean.numel() == 28 and agent.in_dim == 20
+    plain = DDPG("attention", 20, 12, DDPGConfig(hidden=16))
+    assert np.array_equal(plain.inputs(states, goal).numpy(), np.concatenate([states, goal], 1).astype(np.float32))
+
+
+def test_a_goal_error_agent_survives_its_checkpoint(tmp_path):
+    from rl.checkpoints import load_agent, save
+
+    agent = DDPG("attention", 8, 12, DDPGConfig(hidden=16, goal_error=True))
+    agent.normaliser.update(agent.inputs(np.random.default_rng(0).normal(size=(64, 8))))
+    config = {"ddpg": {"hidden": 16, "goal_error": True}, "observe_dofs": False}
+    save(tmp_path / "a.pt", agent, config, optics_twin.load(SYSTEM1), {})
+    loaded, _ = load_agent(tmp_path / "a.pt")
+    x = np.random.default_rng(2).normal(size=(7, 8))
+    assert np.array_equal(agent.act(x)[0], loaded.act(x)[0])

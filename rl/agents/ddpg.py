@@ -1,7 +1,12 @@
 """DDPG (Lillicrap et al. 2016) for goal-conditioned inputs, with the actor chosen by name.
 
 Inputs are ``x = [s_t; s_e]`` (the policy's state part and the desired goal), standardised by a
-running normaliser. The critic learns ``Q(x, a)`` towards ``r + gamma (1 - terminated) Q'(x', mu'(x'))``:
+running normaliser. With ``goal_error`` the networks also see the error the agent has to remove,
+``e = s_e - spot(s_t)`` (mm), and ``tanh(e / goal_error_scale)``: the paper's input makes the network
+subtract two standardised numbers whose spread is the detector (+-10 mm on system2) to find an error
+of a few hundredths of a mm; the second copy resolves errors near eps that the first spreads thin.
+
+The critic learns ``Q(x, a)`` towards ``r + gamma (1 - terminated) Q'(x', mu'(x'))``:
 only termination (goal reached or beam lost) stops bootstrapping; truncation at the time limit does
 not (the paper's code merged the two). The targets are clipped at 0, the largest return there can
 be (every reward is minus a WMAE or the beam-lost penalty): without it the critic's estimate rose
@@ -37,6 +42,9 @@ class DDPGConfig:
     # is an overestimate, and without the clip the critic's grew without bound past ~100k transitions
     # (docs/performance.md). OpenAI's HER clips its targets the same way.
     clip_target: bool = True
+    # Append the goal error e = s_e - spot and tanh(e / goal_error_scale) (mm) to the networks' input.
+    goal_error: bool = False
+    goal_error_scale: float = 0.1
 
 
 def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
@@ -52,6 +60,8 @@ class DDPG:
         if agent not in ACTORS:
             raise ValueError(f"unknown agent {agent!r}; expected one of {', '.join(ACTORS)}")
         self.agent, self.config, self.device = agent, config, torch.device(device)
+        self.in_dim = in_dim  # of x = [s_t; s_e], before the goal error is appended
+        in_dim += 8 if config.goal_error else 0
         self.actor = ACTORS[agent](in_dim, n_actions, config.hidden).to(self.device)
         self.critic = Critic(in_dim, n_actions, config.hidden).to(self.device)
         self.target_actor = copy.deepcopy(self.actor)
@@ -65,10 +75,20 @@ class DDPG:
     def _tensor(self, x) -> torch.Tensor:
         return torch.as_tensor(np.asarray(x), dtype=torch.float32, device=self.device)
 
+    def inputs(self, states, goals=None) -> torch.Tensor:
+        """The networks' input (before the normaliser) for ``x = [s_t; s_e]``, or for the policy's state
+        part and the goals given apart: ``x``, with the goal error appended when ``goal_error`` is on.
+        The spot is the first four columns of ``s_t``, the goal the last four of ``x``."""
+        x = self._tensor(states if goals is None else np.concatenate([states, goals], 1))
+        if not self.config.goal_error:
+            return x
+        error = x[:, -4:] - x[:, :4]
+        return torch.cat([x, error, torch.tanh(error / self.config.goal_error_scale)], dim=1)
+
     @torch.no_grad()
     def act(self, x, rng: np.random.Generator | None = None, noise: bool = False):
         """Actions (n, N) in [-1, 1] for inputs (n, in_dim), and attention weights (n, N) or None."""
-        action, weights = self.actor(self.normaliser(self._tensor(x)))
+        action, weights = self.actor(self.normaliser(self.inputs(x)))
         action = action.cpu().numpy()
         if noise:
             action = np.clip(action + self.config.sigma * rng.standard_normal(action.shape), -1.0, 1.0)
@@ -78,7 +98,7 @@ class DDPG:
     def td_target(self, batch: dict) -> torch.Tensor:
         """``r + gamma (1 - terminated) Q'(x', mu'(x'))``: truncated steps (not terminated) bootstrap; with
         ``clip_target``, at most 0 (the largest return of rewards that are never positive)."""
-        x_next = self.normaliser(self._tensor(np.concatenate([batch["next_states"], batch["goals"]], 1)))
+        x_next = self.normaliser(self.inputs(batch["next_states"], batch["goals"]))
         not_terminal = 1.0 - self._tensor(batch["terminated"].astype(np.float32))
         next_q = self.target_critic(x_next, self.target_actor(x_next)[0])
         target = self._tensor(batch["rewards"]) + self.config.gamma * not_terminal * next_q
@@ -91,7 +111,7 @@ class DDPG:
         be thrown away: about a sixth of the update's arithmetic). ``with_info=False`` skips copying the
         losses back to Python (a device synchronisation) when nobody logs them.
         """
-        x = self.normaliser(self._tensor(np.concatenate([batch["states"], batch["goals"]], 1)))
+        x = self.normaliser(self.inputs(batch["states"], batch["goals"]))
         actions = self._tensor(batch["actions"])
         target = self.td_target(batch)
         critic_loss = nn.functional.mse_loss(self.critic(x, actions), target)
