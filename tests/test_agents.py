@@ -286,3 +286,15 @@ def test_a_goal_error_agent_survives_its_checkpoint(tmp_path):
     loaded, _ = load_agent(tmp_path / "a.pt")
     x = np.random.default_rng(2).normal(size=(7, 8))
     assert np.array_equal(agent.act(x)[0], loaded.act(x)[0])
+
+
+def test_goal_error_flags_reach_the_agent_config_and_a_zero_scale_is_refused(capsys):
+    from rl.train import main as train_main
+    from rl.train import parse_args
+
+    config = parse_args(["--goal-error", "--goal-error-scale", "0.2"])[0]
+    assert config.ddpg.goal_error is True and config.ddpg.goal_error_scale == 0.2
+    assert parse_args([])[0].ddpg.goal_error is False  # the paper's input stays the default
+    with pytest.raises(SystemExit) as exit_info:
+        train_main(["--goal-error", "--goal-error-scale", "0"])
+    assert exit_info.value.code == 2 and "goal-error-scale" in capsys.readouterr().err
