@@ -43,7 +43,7 @@ def profile(agent, config: dict, pairs: int, steps: int, seed: int) -> dict:
     with torch.no_grad():
         result = run_episodes(agent, task, episodes, steps, 0.0, PolicyView.of(config))
     centre, size = error_parts(result.states, episodes[2], task.beta)
-    total = np.where(np.isfinite(result.history), centre + size, np.inf)
+    total = result.history  # the WMAE after every step (inf once lost), already computed by the episode loop
     horizon = min(FAILURE_HORIZON, steps)
     failed = ~(total[:, : horizon + 1] <= 0.1).any(axis=1) & ~result.lost
     last_move = np.abs(result.states[:, -1] - result.states[:, -2]).max(-1)
