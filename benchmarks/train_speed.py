@@ -88,8 +88,9 @@ def updates_per_second(n_dofs: int, updates: int) -> float:
     start = time.perf_counter()
     for _ in range(updates):
         batch = buffer.sample(256, rng, reward, terminated)
-        agent.normaliser.update(agent.inputs(batch["states"], batch["goals"]))
-        agent.update(batch, with_info=False)
+        inputs = agent.inputs(batch["states"], batch["goals"])
+        agent.normaliser.update(inputs)
+        agent.update(batch, with_info=False, inputs=inputs)
     return updates / (time.perf_counter() - start)
 
 

@@ -229,9 +229,10 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
                 updates_due += config.updates_per_step * config.num_envs
                 while updates_due >= 1.0:
                     batch = buffer.sample(config.ddpg.batch_size, rng, envs.compute_reward, envs.compute_terminated)
-                    agent.normaliser.update(agent.inputs(batch["states"], batch["goals"]))
+                    inputs = agent.inputs(batch["states"], batch["goals"])
+                    agent.normaliser.update(inputs)
                     updates_due -= 1.0
-                    losses = agent.update(batch, with_info=updates_due < 1.0) or losses
+                    losses = agent.update(batch, with_info=updates_due < 1.0, inputs=inputs) or losses
                     updates += 1
 
             # --- log, evaluate, keep the best --------------------------------------------------------

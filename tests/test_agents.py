@@ -298,3 +298,27 @@ def test_goal_error_flags_reach_the_agent_config_and_a_zero_scale_is_refused(cap
     with pytest.raises(SystemExit) as exit_info:
         train_main(["--goal-error", "--goal-error-scale", "0"])
     assert exit_info.value.code == 2 and "goal-error-scale" in capsys.readouterr().err
+
+
+def test_an_update_given_its_built_inputs_matches_one_that_builds_them():
+    """train.py builds the goal-error input once, for the normaliser and the update: the same step."""
+    rng = np.random.default_rng(4)
+    batch = {k: rng.normal(size=(16, 4)).astype(np.float32) for k in ("states", "goals", "next_states")}
+    batch.update(
+        actions=rng.uniform(-1, 1, (16, 12)).astype(np.float32),
+        rewards=-rng.uniform(0, 1, 16).astype(np.float32),
+        terminated=rng.random(16) < 0.2,
+    )
+    agents = []
+    for given in (False, True):
+        torch.manual_seed(0)
+        agent = DDPG("attention", 8, 12, DDPGConfig(hidden=16, goal_error=True))
+        inputs = agent.inputs(batch["states"], batch["goals"])
+        agent.normaliser.update(inputs)
+        agent.update(batch, inputs=inputs if given else None)
+        agents.append(agent)
+    built, given = (agent.actor.state_dict() for agent in agents)
+    assert all(torch.equal(built[k], given[k]) for k in built)
+    torch.manual_seed(0)
+    untrained = DDPG("attention", 8, 12, DDPGConfig(hidden=16, goal_error=True)).actor.state_dict()
+    assert any(not torch.equal(untrained[k], built[k]) for k in built)  # it did step

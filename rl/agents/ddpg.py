@@ -104,14 +104,15 @@ class DDPG:
         target = self._tensor(batch["rewards"]) + self.config.gamma * not_terminal * next_q
         return target.clamp(max=0.0) if self.config.clip_target else target
 
-    def update(self, batch: dict, with_info: bool = True) -> dict:
+    def update(self, batch: dict, with_info: bool = True, inputs: torch.Tensor | None = None) -> dict:
         """One gradient step of critic and actor on a sampled batch, then soft target updates.
 
         The critic's weights are frozen while the actor's loss is differentiated (their gradients would
         be thrown away: about a sixth of the update's arithmetic). ``with_info=False`` skips copying the
-        losses back to Python (a device synchronisation) when nobody logs them.
+        losses back to Python (a device synchronisation) when nobody logs them. ``inputs``: the batch's
+        ``self.inputs(states, goals)`` where the caller has built them already (for the normaliser).
         """
-        x = self.normaliser(self.inputs(batch["states"], batch["goals"]))
+        x = self.normaliser(self.inputs(batch["states"], batch["goals"]) if inputs is None else inputs)
         actions = self._tensor(batch["actions"])
         target = self.td_target(batch)
         critic_loss = nn.functional.mse_loss(self.critic(x, actions), target)
