@@ -13,7 +13,8 @@ another random configuration. Methods: ``gradient`` (the model-based aligner: th
 Levenberg-Marquardt, online corrections; :class:`rl.aligners.ModelAligner`), ``lm-broyden`` (one
 Jacobian at the nominal pose, Broyden-corrected) and ``agent`` (a trained checkpoint). Stops when the
 WMAE is within ``--epsilon`` (mm) or after ``--max-steps``; exit status 0 if aligned, 1 if not, 2 on
-bad input.
+bad input. ``--guard`` vets each move with ``--model`` before the machine makes it (a move whose
+predicted spot would leave the camera, less ``--guard-margin`` mm, is shortened; rl.aligners.guard).
 """
 
 from __future__ import annotations
@@ -26,9 +27,9 @@ import numpy as np
 from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.beamline import load
-from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.schema import BeamlineError
 from rl.aligners import JacobianAligner, ModelAligner, PolicyAligner, run_aligner
+from rl.aligners.guard import DEFAULT_MARGIN, SensorGuard
 from rl.aligners.policy import PolicyView
 from rl.env import AlignmentTask
 
@@ -62,21 +63,35 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--seed", type=cli.seed, default=0, help="seed of the random start and target")
     parser.add_argument("--epsilon", type=cli.positive_float, default=0.05, help="success threshold on WMAE, mm")
     parser.add_argument("--max-steps", type=cli.positive_int, default=10, help="moves allowed")
+    parser.add_argument(
+        "--guard",
+        action="store_true",
+        help="vet every move with --model first: one that would take the spot off the camera is shortened "
+        "(rl.aligners.guard; for agents, whose training camera may see further than the machine's)",
+    )
+    parser.add_argument(
+        "--guard-margin", type=cli.nonnegative_float, default=DEFAULT_MARGIN, help="mm kept inside the edge"
+    )
+    parser.add_argument(
+        "--allow-other-beamline",
+        action="store_true",
+        help="run an agent on a machine whose physics differs from its training beamline's (same DOFs): a warning",
+    )
     parser.add_argument("--json", action="store_true", help="print the steps as one JSON object")
     return parser
 
 
-def make_aligner(method: str, model, agent_path: str | None, machine_beamline):
+def make_aligner(method: str, model, agent_path: str | None, machine_beamline, allow_other: bool = False):
     if method == "gradient":
         return ModelAligner(model)
     if method == "lm-broyden":
         return JacobianAligner(model)
     if not agent_path:
         raise BeamlineError("--method agent needs --agent CHECKPOINT")
-    from rl.checkpoints import load_agent
+    from rl.checkpoints import check_agent_beamline, load_agent
 
     agent, saved = load_agent(agent_path)
-    check_same_beamline(machine_beamline, saved, "agent")
+    check_agent_beamline(machine_beamline, saved, agent_path, allow_other)
     return PolicyAligner(agent, PolicyView.of(saved["config"]), name=f"agent {saved['agent_kind']}")
 
 
@@ -99,7 +114,9 @@ def main(argv: list[str] | None = None) -> int:
             pairs = task.initial(np.random.default_rng(args.seed), 1, options)
         except ValueError as error:
             raise BeamlineError(str(error)) from None
-        aligner = make_aligner(args.method, model, args.agent, backend.beamline)
+        aligner = make_aligner(args.method, model, args.agent, backend.beamline, args.allow_other_beamline)
+        if args.guard:
+            aligner = SensorGuard(aligner, model, margin=args.guard_margin)
         result = run_aligner(aligner, task, pairs, args.max_steps, args.epsilon)
     except BeamlineError as error:
         print(f"error: {error}", file=sys.stderr)

@@ -8,9 +8,10 @@ buffer's contents are saved beside it (``buffer.npz``) for resuming.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
-from optics_twin.checkpoint_io import read_checkpoint, require_keys, save_checkpoint
+from optics_twin.checkpoint_io import check_same_beamline, read_checkpoint, require_keys, save_checkpoint
 from optics_twin.schema import BeamlineError
 from rl.agents import DDPG, DDPGConfig
 
@@ -56,6 +57,17 @@ def load_agent(path: str | Path, device="cpu") -> tuple[DDPG, dict]:
     except (RuntimeError, ValueError, KeyError, TypeError) as error:
         raise BeamlineError(f"{path}: the agent checkpoint does not fit its networks ({str(error)[:200]})") from None
     return agent, saved
+
+
+def check_agent_beamline(beamline, saved: dict, checkpoint: str | Path, allow_other: bool = False) -> None:
+    """Raise unless the agent ``saved`` was trained on ``beamline``; with ``allow_other`` (a twin-trained
+    agent on a machine, the sim-to-real case), only the DOFs must match, and a warning says so."""
+    if not allow_other or beamline.matches(saved["beamline_sha256"]):
+        check_same_beamline(beamline, saved, "agent")
+        return
+    if saved["dof_names"] != beamline.dof_names:
+        raise BeamlineError(f"{checkpoint}: its DOFs are not {beamline.path}'s")
+    print(f"warning: {beamline.path} is not the beamline the agent was trained on", file=sys.stderr)
 
 
 def export_policy(source: str | Path, target: str | Path) -> dict:

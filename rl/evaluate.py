@@ -28,7 +28,6 @@ import torch
 
 from optics_twin import cli
 from optics_twin.backends import make_backend
-from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.schema import BeamlineError
 from rl.align import state_argument
 from rl.aligners.base import EpisodeResult, run_aligner
@@ -94,7 +93,7 @@ def build_parser() -> cli.Parser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from rl.checkpoints import load_agent
+    from rl.checkpoints import check_agent_beamline, load_agent
 
     args = build_parser().parse_args(argv)
     try:
@@ -103,12 +102,7 @@ def main(argv: list[str] | None = None) -> int:
         backend_name = args.backend or config["backend"]
         surrogate = args.surrogate or (config.get("surrogate") if backend_name == config["backend"] else None)
         backend = make_backend(backend_name, args.beamline or config["beamline"], surrogate)
-        if args.allow_other_beamline and not backend.beamline.matches(saved["beamline_sha256"]):
-            if saved["dof_names"] != backend.beamline.dof_names:
-                raise BeamlineError(f"{args.checkpoint}: its DOFs are not {backend.beamline.path}'s")
-            print(f"warning: {backend.beamline.path} is not the beamline the agent was trained on", file=sys.stderr)
-        else:
-            check_same_beamline(backend.beamline, saved, "agent")
+        check_agent_beamline(backend.beamline, saved, args.checkpoint, args.allow_other_beamline)
         task = AlignmentTask(backend, epsilon=args.epsilon, max_steps=args.max_steps)
         with torch.no_grad():
             result = run_episodes(

@@ -40,13 +40,15 @@ import torch
 
 from optics_twin import cli
 from optics_twin.backends import RaytraceBackend, SurrogateBackend
-from optics_twin.beamline import load
+from optics_twin.beamline import Beamline, load
 from optics_twin.reference import Dataset, read_dataset
 from optics_twin.schema import BeamlineError
-from rl.aligners.policy import PolicyView
+from rl.aligners.base import run_aligner
+from rl.aligners.guard import SensorGuard
+from rl.aligners.policy import PolicyAligner, PolicyView
 from rl.checkpoints import load_agent
 from rl.env import AlignmentTask
-from rl.evaluate import evaluation_pairs, run_episodes
+from rl.evaluate import evaluation_pairs
 
 SPLIT_SEED = 20261214
 EPSILONS = (0.05, 0.1)
@@ -194,12 +196,16 @@ def cell_metrics(history: np.ndarray, lost: np.ndarray) -> dict:
     return out
 
 
-def evaluate_agent(checkpoint: str, column: Column, pairs, max_k: int) -> dict:
+def evaluate_agent(checkpoint: str, column: Column, pairs, max_k: int, guard: Beamline | None = None) -> dict:
+    """The agent's cell; with ``guard``, its moves pass a sensor guard with that model (rl.aligners.guard)."""
     agent, saved = load_agent(checkpoint)
     if saved["dof_names"] != column.task.backend.beamline.dof_names:
         raise BeamlineError(f"{checkpoint}: its DOFs are not {column.name}'s")
+    aligner = PolicyAligner(agent, PolicyView.of(saved["config"]))
+    if guard is not None:
+        aligner = SensorGuard(aligner, guard)
     with torch.no_grad():
-        result = run_episodes(agent, column.task, pairs, max_k, 1e-12, PolicyView.of(saved["config"]))
+        result = run_aligner(aligner, column.task, pairs, max_k, 1e-12)
     return cell_metrics(result.history, result.lost)
 
 
@@ -298,6 +304,11 @@ def build_parser() -> cli.Parser:
         metavar="LABEL=BEAMLINE",
         help="rows of the model-based aligner: label=the beamline YAML it uses as its model",
     )
+    parser.add_argument(
+        "--guard",
+        metavar="BEAMLINE",
+        help="also evaluate every agent behind a sensor guard with this beamline as its model (rows 'LABEL + guard')",
+    )
     parser.add_argument("--pairs", type=cli.positive_int, default=500, help="(initial, target) pairs per seed")
     parser.add_argument("--seeds", type=cli.seed, nargs="+", default=[0], help="seeds of the pairs")
     parser.add_argument("--max-k", type=cli.positive_int, default=max(MAX_KS), help="steps per episode")
@@ -356,6 +367,9 @@ def main(argv: list[str] | None = None) -> int:
         models = dict(item.split("=", 1) for item in args.models) if args.models else {}
         if any(not Path(p).is_file() for p in models.values()):
             raise BeamlineError(f"--models: no such beamline among {list(models.values())}")
+        if args.guard and not Path(args.guard).is_file():
+            raise BeamlineError(f"--guard {args.guard}: no such beamline file")
+        guard = load(args.guard) if args.guard else None
         pairs_n = 8 if args.quick else args.pairs
         rows = []
         for column in columns(paths, args.max_k):
@@ -364,6 +378,9 @@ def main(argv: list[str] | None = None) -> int:
                 for label, checkpoint in agents.items():
                     metrics = evaluate_agent(checkpoint, column, pairs, args.max_k)
                     rows.append({"agent": label, "environment": column.name, "seed": seed, **metrics})
+                    if guard is not None:
+                        metrics = evaluate_agent(checkpoint, column, pairs, args.max_k, guard)
+                        rows.append({"agent": f"{label} + guard", "environment": column.name, "seed": seed, **metrics})
                 for label, model in models.items():
                     metrics = evaluate_model(model, column, pairs, args.max_k)
                     rows.append({"agent": label, "environment": column.name, "seed": seed, **metrics})

@@ -136,6 +136,7 @@ CLI_CASES = [
     ("optics_twin.surrogate", ["fit", SYSTEM1, "--out", "x.pt", "--holdout", "-0.5"], "--holdout"),
     ("optics_twin.surrogate", ["fit", SYSTEM1, "--out", SYSTEM1 + "/x.pt"], "cannot be created"),
     ("rl.align", ["--target", "1,2,0,0.1"], "--target"),
+    ("rl.align", ["--guard", "--guard-margin", "-1"], "--guard-margin"),
 ]
 
 

@@ -69,16 +69,25 @@ def test_the_matrix_runs_on_quick_settings_and_writes_its_table(tmp_path, monkey
             f"nominal={agent}",
             "--models",
             "model=beamlines/system1_calibrated_300.yaml",
+            "--guard",
+            "beamlines/system1_calibrated_300.yaml",
             "--out",
             str(out),
         ]
     )
     assert code == 0
     table = (out / "matrix.md").read_text()
-    for name in ("nominal twin", "calibrated twin", "machine stand-in", "| nominal |", "| model |"):
+    for name in (
+        "nominal twin",
+        "calibrated twin",
+        "machine stand-in",
+        "| nominal |",
+        "| nominal + guard |",
+        "| model |",
+    ):
         assert name in table
     rows = (out / "matrix.csv").read_text().splitlines()
-    assert len(rows) == 1 + 2 * 3  # header, two rows x three environments
+    assert len(rows) == 1 + 3 * 3  # header, three rows (agent, the agent guarded, model) x three environments
     assert (out / "matrix.png").stat().st_size > 10_000
 
 
@@ -86,6 +95,8 @@ def test_a_missing_checkpoint_is_a_named_error(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(REPO)
     assert main(["matrix", "--quick", "--agents", "x=nope.pt", "--out", str(tmp_path / "m")]) == 2
     assert "nope.pt" in capsys.readouterr().err
+    assert main(["matrix", "--quick", "--guard", "nope.yaml", "--out", str(tmp_path / "m")]) == 2
+    assert "--guard nope.yaml" in capsys.readouterr().err
 
 
 @pytest.mark.skipif(not (REPO / REFERENCE / "system1_zemax.npz").is_file(), reason="../shared/reference is absent")

@@ -1,0 +1,101 @@
+"""A sensor guard: any aligner's moves vetted by a model before the machine makes them.
+
+A policy trained on a twin learns where that twin's camera stops seeing the beam, and a real camera
+may stop sooner: the twin reads a spot on the sensor's edge (clipped moments) where a machine whose
+camera needs the spot's centre on the sensor reports the beam lost. :class:`SensorGuard` wraps an
+aligner and, before each move, predicts the next spot centre with a model (a beamline file: the
+calibrated twin, usually the one the agent trained on) corrected by what was just measured,
+
+    predicted = m(q') + (s_measured(q) - m(q))
+
+(``m(q)`` read as the camera reads it, clipped at its edge, so that a spot the camera cuts does not
+skew the correction), and halves the move (up to ``halvings`` times, then holds still) while that
+centre lies outside the sensor shrunk by ``margin`` mm, or further out than the target itself where
+the target is nearer the edge than that. The machine never sees a vetoed move; the number vetoed is kept in ``vetoed``.
+
+Positions are mm and degrees (the DOFs'), spot states mm.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from optics_twin.beamline import Beamline
+from rl.aligners.model_based import unbounded_sensor
+from rl.env import AlignmentTask
+
+DEFAULT_MARGIN = 0.02  # mm inside the sensor's edge: a few times the calibrated twin's centre error
+
+
+class SensorGuard:
+    """Wraps ``inner`` (an :class:`~rl.aligners.Aligner`); see the module docstring.
+
+    Args:
+        inner: the aligner whose moves are vetted.
+        model: the beamline whose predictions vet them (its sensor's size is the limit).
+        margin: mm kept between the predicted spot centre and the sensor's edge.
+        halvings: how many times a move is halved before the guard holds still instead.
+    """
+
+    def __init__(self, inner, model: Beamline, margin: float = DEFAULT_MARGIN, halvings: int = 3):
+        if not np.isfinite(margin) or margin < 0:
+            raise ValueError(f"margin must be a finite number of mm >= 0, got {margin!r}")
+        if isinstance(halvings, bool) or not isinstance(halvings, int) or halvings < 0:
+            raise ValueError(f"halvings must be an integer >= 0, got {halvings!r}")
+        self.inner, self.margin, self.halvings = inner, float(margin), halvings
+        self.name = f"{inner.name} + sensor guard"
+        self.camera = model  # reads the spot as the camera does, for the correction from a measurement
+        self.model = unbounded_sensor(model)  # predictions exist beyond the edge the guard keeps off
+        self.half = np.array([model.detector.width, model.detector.height]) / 2
+        self.vetoed = 0
+
+    @property
+    def last_attention(self):
+        return getattr(self.inner, "last_attention", None)
+
+    def _centres(self, dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        states, valid = self.model.state(np.asarray(dofs, float))
+        return np.asarray(states)[:, :2], np.asarray(valid, bool)
+
+    def _as_measured(self, dofs: np.ndarray) -> np.ndarray:
+        """The model's centres as the camera reads them: a spot cut by the sensor's edge gives clipped
+        moments (the unbounded centre would lie beyond the edge, and the correction would pull every
+        prediction back inside); where the model's camera sees nothing, the unbounded centre."""
+        seen, seen_valid = self.camera.state(np.asarray(dofs, float))
+        centres, _ = self._centres(dofs)
+        return np.where(np.asarray(seen_valid, bool)[:, None], np.asarray(seen)[:, :2], centres)
+
+    def reset(self, task: AlignmentTask, dofs, states, targets) -> None:
+        self.inner.reset(task, dofs.copy(), states.copy(), targets.copy())
+        self.task, self.dofs, self.states = task, np.array(dofs, float), np.array(states, float)
+        # the limit per axis: the sensor less the margin, but never short of a target nearer the edge
+        self.limit = np.minimum(np.maximum(self.half - self.margin, np.abs(targets[:, :2])), self.half)
+        self.vetoed = 0
+
+    def propose(self, active: np.ndarray) -> np.ndarray:
+        actions = np.array(self.inner.propose(active), float)
+        rows = np.flatnonzero(active)
+        if not len(rows):
+            return actions
+        offset = self.states[rows, :2] - self._as_measured(self.dofs[rows])
+        fraction = np.ones(len(rows))
+        pending = np.arange(len(rows))  # rows whose current fraction is not yet known to be safe
+        for attempt in range(self.halvings + 2):
+            if not len(pending):
+                break
+            if attempt == self.halvings + 1:  # halved as often as allowed and still unsafe: hold still
+                fraction[pending] = 0.0
+                break
+            r = rows[pending]
+            moved, _ = self.task.move(self.dofs[r], fraction[pending, None] * actions[r])
+            centres, valid = self._centres(moved)
+            safe = valid & (np.abs(centres + offset[pending]) <= self.limit[r]).all(1)
+            pending = pending[~safe]
+            fraction[pending] /= 2.0
+        self.vetoed += int((fraction < 1).sum())
+        actions[rows] *= fraction[:, None]
+        return actions
+
+    def observe(self, active, dofs, states, valid) -> None:
+        self.inner.observe(active, dofs, states, valid)
+        self.dofs[active], self.states[active] = dofs, states
