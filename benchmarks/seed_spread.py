@@ -1,0 +1,117 @@
+"""Held-out figures of several training seeds of one recipe: each seed, their mean and spread, and the paper's.
+
+    python benchmarks/seed_spread.py checkpoints/agents/system1-attention-42-eps03-sigma05.pt \\
+        checkpoints/agents/system1-attention-0-eps03-sigma05.pt checkpoints/agents/system1-attention-1-eps03-sigma05.pt
+
+Evaluates every checkpoint's deterministic policy on the same seeded (initial, target) pairs
+(``--pairs`` per ``--pair-seeds`` value, drawn on the checkpoints' own beamline, none of them the
+training runs' evaluation pairs) within ``--max-steps`` steps, at epsilon 0.1 and 0.05 mm, and prints a
+Markdown table: coverage / avg(k) and the fraction of episodes that lost the beam before their end (at
+their first hit of epsilon, as ``rl.evaluate`` stops them) per checkpoint and pair seed, then the mean
+and sample standard deviation over the checkpoints (the training seeds), beside the paper's Table 1
+figure for the agent's kind where ``--paper-figures`` has it. All checkpoints must share a beamline.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from optics_twin import cli
+from optics_twin.backends import make_backend
+from optics_twin.schema import BeamlineError
+from rl.aligners.policy import PolicyView
+from rl.benchmark import AGENT_LABELS, paper_name, read_paper_figures
+from rl.env import AlignmentTask
+from rl.evaluate import evaluation_pairs, run_episodes
+
+EPSILONS = (0.1, 0.05)
+
+
+def evaluate(checkpoints: list[str], pair_seeds: list[int], pairs: int, max_steps: int) -> tuple[list[dict], str]:
+    """One row per checkpoint and pair seed (coverage and avg(k) at each epsilon, and beam lost), and the
+    beamline's name."""
+    from rl.checkpoints import load_agent
+
+    loaded = [load_agent(path) for path in checkpoints]
+    hashes = {saved["beamline_sha256"] for _, saved in loaded}
+    if len(hashes) > 1:
+        raise BeamlineError(f"{checkpoints}: the checkpoints were trained on different beamlines")
+    config = loaded[0][1]["config"]
+    task = AlignmentTask(make_backend(config["backend"], config["beamline"], config.get("surrogate")))
+    rows = []
+    for seed in pair_seeds:
+        episodes = evaluation_pairs(task, pairs, seed)
+        for path, (agent, saved) in zip(checkpoints, loaded, strict=True):
+            with torch.no_grad():
+                result = run_episodes(agent, task, episodes, max_steps, 0.0, PolicyView.of(saved["config"]))
+            row = {"checkpoint": path, "kind": saved["agent_kind"], "pair_seed": seed}
+            for eps in EPSILONS:  # one run without an early stop scores both: an episode ends at its first hit
+                within = result.history <= eps
+                hit = within.any(1)
+                row[f"coverage_{eps}"] = float(hit.mean())
+                row[f"avg_k_{eps}"] = float(np.where(hit, within.argmax(1), max_steps).mean())
+                row[f"beam_lost_{eps}"] = float((result.lost & ~hit).mean())  # lost before the episode's end
+            rows.append(row)
+    return rows, task.backend.beamline.name
+
+
+def spread(values: list[float]) -> str:
+    """``mean ± sample std`` (just the value for one)."""
+    if len(values) == 1:
+        return f"{values[0]:.3f}"
+    return f"{np.mean(values):.3f} ± {np.std(values, ddof=1):.3f}"
+
+
+def markdown(rows: list[dict], paper: dict, max_steps: int) -> str:
+    columns = [f"eps {eps}: coverage / avg(k)" for eps in EPSILONS]
+    lost_header = "beam lost (eps " + " / ".join(str(e) for e in EPSILONS) + ")"
+    lines = [f"| checkpoint | pairs seed | {' | '.join(columns)} | {lost_header} |", "|---|---|---|---|---|"]
+    for r in rows:
+        cells = " | ".join(f"{r[f'coverage_{e}']:.3f} / {r[f'avg_k_{e}']:.2f}" for e in EPSILONS)
+        lost = " / ".join(f"{100 * r[f'beam_lost_{e}']:.1f}" for e in EPSILONS)
+        lines.append(f"| {Path(r['checkpoint']).name} | {r['pair_seed']} | {cells} | {lost} % |")
+    for seed in dict.fromkeys(r["pair_seed"] for r in rows):
+        group = [r for r in rows if r["pair_seed"] == seed]
+        cells = " | ".join(
+            f"**{spread([g[f'coverage_{e}'] for g in group])}** / {spread([g[f'avg_k_{e}'] for g in group])}"
+            for e in EPSILONS
+        )
+        lost = " / ".join(spread([100 * g[f"beam_lost_{e}"] for g in group]) for e in EPSILONS)
+        lines.append(f"| mean ± sample std, {len(group)} checkpoints | {seed} | {cells} | {lost} % |")
+    kind = paper_name(AGENT_LABELS.get(rows[0]["kind"], rows[0]["kind"]))
+    figures = [paper.get((kind, e, max_steps)) for e in EPSILONS]
+    if all(figures):
+        cells = " | ".join(f"{c:.3f} / {k:.2f}" for c, k in figures)
+        lines.append(f"| paper, Table 1 ({kind}) | 500 x 3 seeds | {cells} | |")
+    return "\n".join(lines) + "\n"
+
+
+def build_parser() -> cli.Parser:
+    """The command-line parser (also used by the docs tests to check every documented command)."""
+    parser = cli.Parser(prog="python benchmarks/seed_spread.py", description=__doc__.split("\n\n")[0])
+    parser.add_argument("checkpoints", nargs="+", type=cli.existing_file, help="agent checkpoints (.pt), one per seed")
+    parser.add_argument("--pairs", type=cli.positive_int, default=500, help="(initial, target) pairs per pair seed")
+    parser.add_argument("--pair-seeds", type=cli.seed, nargs="+", default=[0, 1], help="seeds of the pairs")
+    parser.add_argument("--max-steps", type=cli.positive_int, default=10, help="steps allowed per episode")
+    parser.add_argument("--paper-figures", default="results/paper_table1.csv", help="the paper's Table 1 (CSV)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        rows, system = evaluate(args.checkpoints, args.pair_seeds, args.pairs, args.max_steps)
+    except BeamlineError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    print(f"{args.pairs} pairs per pair seed, max(k) {args.max_steps}; {system}")
+    print(markdown(rows, read_paper_figures(Path(args.paper_figures), system), args.max_steps))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

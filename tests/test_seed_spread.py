@@ -1,0 +1,40 @@
+"""The seed spread scores each checkpoint as rl.evaluate does, and its spread is the sample std."""
+
+import json
+
+import numpy as np
+
+from benchmarks.seed_spread import main, spread
+from rl.evaluate import main as evaluate_main
+from tests.conftest import REPO
+
+AGENTS = REPO / "checkpoints" / "agents"
+
+
+def test_each_checkpoint_scores_as_rl_evaluate_scores_it(capsys, tmp_path):
+    from benchmarks.seed_spread import evaluate
+
+    paths = [str(AGENTS / "system1-attention-42.pt"), str(AGENTS / "system1-attention-0.pt")]
+    rows, system = evaluate(paths, [3], pairs=12, max_steps=4)
+    assert system == "system1" and len(rows) == 2
+    for row, path in zip(rows, paths, strict=True):
+        for eps in (0.1, 0.05):
+            args = [path, "--episodes", "12", "--epsilon", str(eps), "--max-steps", "4", "--seed", "3", "--json"]
+            assert evaluate_main([*args, "--out", str(tmp_path / "e.csv")]) == 0
+            expected = json.loads(capsys.readouterr().out)
+            assert np.isclose(row[f"coverage_{eps}"], expected["coverage"])
+            assert np.isclose(row[f"avg_k_{eps}"], expected["avg_k"])
+            assert np.isclose(row[f"beam_lost_{eps}"], expected["beam_lost"])
+
+
+def test_spread_is_the_mean_and_sample_std():
+    assert spread([0.9, 0.8, 0.7]) == "0.800 ± 0.100" and spread([0.5]) == "0.500"
+
+
+def test_the_table_and_a_mixed_set_of_beamlines(capsys):
+    system1 = str(AGENTS / "system1-attention-42.pt")
+    assert main([system1, system1, "--pairs", "4", "--pair-seeds", "0", "--max-steps", "10"]) == 0
+    out = capsys.readouterr().out
+    assert "mean ± sample std, 2 checkpoints" in out and "paper, Table 1 (OURS)" in out
+    assert main([system1, str(AGENTS / "system2-attention-42.pt"), "--pairs", "4"]) == 2
+    assert "different beamlines" in capsys.readouterr().err
