@@ -19,7 +19,8 @@ twin, the calibrated twin, the machine stand-in) on the same seeded (initial, ta
 column, and reports per cell: coverage and avg(k) at epsilon 0.05 and 0.1 within max(k) 10 and 50
 (the paper's first-hit metric), coverage when the spot must also *stay* within epsilon for three
 consecutive readings, and the fraction of episodes that lost the beam. Markdown, CSV and a plot go to
-``results/transfer/<system>/`` (or ``--out``).
+``results/transfer/<system>/`` (or ``--out``). ``--guard BEAMLINE`` adds, for every agent, a row of the
+same agent behind a sensor guard with that beamline as its model (:class:`rl.aligners.SensorGuard`).
 
 ``spread`` sizes a randomisation spec before training on it: how far its machines move the spot from
 the calibrated twin's, beside the twin's residual on the calibration part (never the machine part).

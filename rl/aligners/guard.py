@@ -11,7 +11,7 @@ calibrated twin, usually the one the agent trained on) corrected by what was jus
 (``m(q)`` read as the camera reads it, clipped at its edge, so that a spot the camera cuts does not
 skew the correction), and halves the move (up to ``halvings`` times, then holds still) while that
 centre lies outside the sensor shrunk by ``margin`` mm, or further out than the target itself where
-the target is nearer the edge than that. The machine never sees a vetoed move; the number vetoed is kept in ``vetoed``.
+the target is nearer the edge than that. The machine never sees a vetoed move; ``vetoed`` counts them.
 
 Positions are mm and degrees (the DOFs'), spot states mm.
 """
