@@ -76,6 +76,8 @@ def markdown(rows: list[dict], paper: dict, max_steps: int) -> str:
         lines.append(f"| {Path(r['checkpoint']).name} | {r['pair_seed']} | {cells} | {lost} % |")
     for seed in dict.fromkeys(r["pair_seed"] for r in rows):
         group = [r for r in rows if r["pair_seed"] == seed]
+        if len(group) < 2:
+            continue  # one checkpoint: its rows say it all
         cells = " | ".join(
             f"**{spread([g[f'coverage_{e}'] for g in group])}** / {spread([g[f'avg_k_{e}'] for g in group])}"
             for e in EPSILONS
