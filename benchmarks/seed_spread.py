@@ -24,6 +24,7 @@ from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.schema import BeamlineError
 from rl.aligners.policy import PolicyView
+from rl.baselines import coverage_and_avg_k
 from rl.benchmark import AGENT_LABELS, paper_name, read_paper_figures
 from rl.env import AlignmentTask
 from rl.evaluate import evaluation_pairs, run_episodes
@@ -50,10 +51,9 @@ def evaluate(checkpoints: list[str], pair_seeds: list[int], pairs: int, max_step
                 result = run_episodes(agent, task, episodes, max_steps, 0.0, PolicyView.of(saved["config"]))
             row = {"checkpoint": path, "kind": saved["agent_kind"], "pair_seed": seed}
             for eps in EPSILONS:  # one run without an early stop scores both: an episode ends at its first hit
-                within = result.history <= eps
-                hit = within.any(1)
-                row[f"coverage_{eps}"] = float(hit.mean())
-                row[f"avg_k_{eps}"] = float(np.where(hit, within.argmax(1), max_steps).mean())
+                coverage, avg_k, _ = coverage_and_avg_k(result.history, eps, max_steps)
+                hit = result.history.min(axis=1) <= eps
+                row[f"coverage_{eps}"], row[f"avg_k_{eps}"] = coverage, avg_k
                 row[f"beam_lost_{eps}"] = float((result.lost & ~hit).mean())  # lost before the episode's end
             rows.append(row)
     return rows, task.backend.beamline.name

@@ -62,8 +62,10 @@ class SensorGuard:
         moments (the unbounded centre would lie beyond the edge, and the correction would pull every
         prediction back inside); where the model's camera sees nothing, the unbounded centre."""
         seen, seen_valid = self.camera.state(np.asarray(dofs, float))
-        centres, _ = self._centres(dofs)
-        return np.where(np.asarray(seen_valid, bool)[:, None], np.asarray(seen)[:, :2], centres)
+        centres, unseen = np.array(seen)[:, :2], ~np.asarray(seen_valid, bool)
+        if unseen.any():
+            centres[unseen] = self._centres(np.asarray(dofs)[unseen])[0]
+        return centres
 
     def reset(self, task: AlignmentTask, dofs, states, targets) -> None:
         self.inner.reset(task, dofs.copy(), states.copy(), targets.copy())
