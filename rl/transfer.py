@@ -5,6 +5,8 @@
         calibrated=runs/transfer-system1-calibrated/best.pt
     python -m rl.transfer matrix --system system1 --quick     # small, for CI
     python -m rl.transfer spread --system system1 --spec beamlines/randomization_narrow.yaml
+    python -m rl.transfer machine-twin --system system2     # a traced judge where the MLP is noisier than eps
+    python -m rl.transfer matrix --system system2 --machine twin --agents ...
 
 The protocol (docs/sim2real.md). Each ``../shared/reference/<system>_zemax.npz`` is split once, by a
 fixed seed, into a *calibration part* (``--calibration-samples``, 300 by default: what a user would
@@ -21,6 +23,13 @@ column, and reports per cell: coverage and avg(k) at epsilon 0.05 and 0.1 within
 consecutive readings, and the fraction of episodes that lost the beam. Markdown, CSV and a plot go to
 ``results/transfer/<system>/`` (or ``--out``). ``--guard BEAMLINE`` adds, for every agent, a row of the
 same agent behind a sensor guard with that beamline as its model (:class:`rl.aligners.SensorGuard`).
+
+``machine-twin`` makes a second, traced machine stand-in, ``beamlines/<system>_machine_twin.yaml``: the
+drawing calibrated on the machine part (a seeded tenth of it held out to score it). On system2 the MLP
+predicts held-out machine samples to ~0.24 mm, more than epsilon; this twin predicts most of them to
+~0.01 mm (its held-out error is printed and written into the file). ``matrix --machine twin`` judges on
+it instead of the MLP. It shares the calibrated twin's model form, so it measures what 300 samples
+leave unknown of the machine's numbers, not what the drawing's physics lacks; say which judge a figure had.
 
 ``spread`` sizes a randomisation spec before training on it: how far its machines move the spot from
 the calibrated twin's, beside the twin's residual on the calibration part (never the machine part).
@@ -91,6 +100,10 @@ class Paths:
         return Path("checkpoints") / "surrogates" / f"{self.system}_machine.pt"
 
     @property
+    def machine_twin(self) -> Path:
+        return Path("beamlines") / f"{self.system}_machine_twin.yaml"
+
+    @property
     def data(self) -> Path:
         return REFERENCE / f"{self.system}_zemax.npz"
 
@@ -116,6 +129,31 @@ def prepare(paths: Paths, seed: int = 0, quick: bool = False) -> dict:
     result = calibrate(beamline, part, holdout=0.0, seed=seed, settings=settings, show_progress=not quick)
     save(result, paths.calibrated)
     return {"machine_heldout_wmae": checkpoint["report"]["wmae_mean"], "machine_report": checkpoint["report"]}
+
+
+def prepare_machine_twin(paths: Paths, seed: int = 0, quick: bool = False) -> dict:
+    """Calibrate the drawing on the machine part (a seeded tenth held out) and write it as a traced
+    machine stand-in; return its held-out error summary (mm)."""
+    from optics_twin.calibrate import FitSettings, calibrate, save
+
+    beamline = load(paths.beamline)
+    data = read_dataset(paths.data, beamline)
+    _, machine_rows = split_indices(len(data.dofs), paths.calibration_samples)
+    machine = subset(data, machine_rows, f"machine part of split {SPLIT_SEED}")
+    settings = FitSettings(seed=seed, iterations=6 if quick else 40, restarts=0 if quick else 3)
+    command = f"python -m rl.transfer machine-twin --system {paths.system}"
+    result = calibrate(
+        beamline,
+        machine,
+        holdout=0.1,
+        max_samples=200 if quick else None,
+        seed=seed,
+        settings=settings,
+        show_progress=not quick,
+        command=command,
+    )
+    save(result, paths.machine_twin)
+    return result.report["held_out"]
 
 
 def calibration_part(paths: Paths) -> Dataset:
@@ -164,14 +202,20 @@ class Column:
     task: AlignmentTask
 
 
-def columns(paths: Paths, max_k: int) -> list[Column]:
+def columns(paths: Paths, max_k: int, machine_kind: str = "mlp") -> list[Column]:
+    """The three environments; ``machine_kind`` 'mlp' (the paper's MLP) or 'twin' (the machine-part twin)."""
     nominal = load(paths.beamline)
     calibrated = load(paths.calibrated)
-    machine = SurrogateBackend(nominal, paths.machine, sensor_limits=True)  # a camera sees no spot off its sensor
+    if machine_kind == "twin":
+        traced = RaytraceBackend(load(paths.machine_twin))
+        machine = Column("machine stand-in (twin)", AlignmentTask(traced, max_steps=max_k))
+    else:  # a camera sees no spot off its sensor
+        backend = SurrogateBackend(nominal, paths.machine, sensor_limits=True)
+        machine = Column("machine stand-in", AlignmentTask(backend, max_steps=max_k))
     return [
         Column("nominal twin", AlignmentTask(RaytraceBackend(nominal), max_steps=max_k)),
         Column("calibrated twin", AlignmentTask(RaytraceBackend(calibrated), max_steps=max_k)),
-        Column("machine stand-in", AlignmentTask(machine, max_steps=max_k)),
+        machine,
     ]
 
 
@@ -291,9 +335,9 @@ def build_parser() -> cli.Parser:
     parser = cli.Parser(prog="python -m rl.transfer", description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "command",
-        choices=["prepare", "size-readout", "matrix", "spread"],
+        choices=["prepare", "size-readout", "matrix", "spread", "machine-twin"],
         help="make the machine and twin; refit only the twin's size readout (on the calibration part); evaluate; "
-        "or size a randomisation spec against the twin's residual",
+        "size a randomisation spec against the twin's residual; or make a traced machine stand-in",
     )
     parser.add_argument("--system", choices=["system1", "system2"], default="system1", help="which beamline")
     parser.add_argument("--calibration-samples", type=cli.at_least(10), default=300, help="samples a user measures")
@@ -309,6 +353,12 @@ def build_parser() -> cli.Parser:
         "--guard",
         metavar="BEAMLINE",
         help="also evaluate every agent behind a sensor guard with this beamline as its model (rows 'LABEL + guard')",
+    )
+    parser.add_argument(
+        "--machine",
+        choices=["mlp", "twin"],
+        default="mlp",
+        help="matrix's machine stand-in: the paper's MLP fitted to the machine part, or the drawing calibrated on it",
     )
     parser.add_argument("--pairs", type=cli.positive_int, default=500, help="(initial, target) pairs per seed")
     parser.add_argument("--seeds", type=cli.seed, nargs="+", default=[0], help="seeds of the pairs")
@@ -336,6 +386,15 @@ def main(argv: list[str] | None = None) -> int:
             )
             print(f"calibrated twin {paths.calibrated} (on the {args.calibration_samples}-sample calibration part)")
             return 0
+        if args.command == "machine-twin":
+            if not paths.data.is_file():
+                raise BeamlineError(f"{paths.data}: the reference data is not there (../shared/reference)")
+            held = prepare_machine_twin(paths, args.seed, args.quick)
+            print(
+                f"machine stand-in {paths.machine_twin}: held-out WMAE on machine samples mean "
+                f"{held['wmae_mean']:.4f} mm, median {held['wmae_median']:.4f} mm"
+            )
+            return 0
         if args.command == "size-readout":
             _need_data_and_twin(paths)
             fitted = refit_twin_size_readout(paths)
@@ -357,10 +416,13 @@ def main(argv: list[str] | None = None) -> int:
                 f"beam; {report['samples'][1]} calibration samples)"
             )
             return 0
-        for needed in (paths.calibrated, paths.machine):
+        machine_file, maker = (
+            (paths.machine_twin, "machine-twin") if args.machine == "twin" else (paths.machine, "prepare")
+        )
+        for needed in (paths.calibrated, machine_file):
             if not needed.is_file():
                 raise BeamlineError(
-                    f"{needed}: not there; make it with: python -m rl.transfer prepare --system {args.system}"
+                    f"{needed}: not there; make it with: python -m rl.transfer {maker} --system {args.system}"
                 )
         agents = dict(item.split("=", 1) for item in args.agents) if args.agents else {}
         if any(not Path(p).is_file() for p in agents.values()):
@@ -373,7 +435,7 @@ def main(argv: list[str] | None = None) -> int:
         guard = load(args.guard) if args.guard else None
         pairs_n = 8 if args.quick else args.pairs
         rows = []
-        for column in columns(paths, args.max_k):
+        for column in columns(paths, args.max_k, args.machine):
             for seed in args.seeds:
                 pairs = evaluation_pairs(column.task, pairs_n, seed)
                 for label, checkpoint in agents.items():

@@ -2,11 +2,13 @@
 
 import numpy as np
 import pytest
+import yaml
 
 from optics_twin.backends import SurrogateBackend
 from optics_twin.beamline import load
+from optics_twin.reference import read_dataset
 from optics_twin.schema import BeamlineError
-from rl.transfer import REFERENCE, cell_metrics, main, split_indices
+from rl.transfer import REFERENCE, Paths, cell_metrics, main, split_indices, subset
 from tests.conftest import REPO
 
 
@@ -107,3 +109,35 @@ def test_spread_sets_a_spec_beside_the_twins_residual_on_its_calibration_part(mo
     spread, residual = (float(line.split("median")[1].split()[0]) for line in out.splitlines()[:2])
     assert 0.005 < residual < 0.05  # the 300-sample twin: ~13 um median on its calibration samples
     assert residual < spread < 0.1
+
+
+def test_matrix_on_a_missing_machine_twin_names_the_command_that_makes_it(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(REPO)
+    monkeypatch.setattr(Paths, "machine_twin", property(lambda self: tmp_path / "absent.yaml"))
+    assert main(["matrix", "--quick", "--machine", "twin", "--out", str(tmp_path / "m")]) == 2
+    err = capsys.readouterr().err
+    assert "absent.yaml" in err and "rl.transfer machine-twin" in err
+
+
+@pytest.mark.skipif(not (REPO / REFERENCE / "system1_zemax.npz").is_file(), reason="../shared/reference is absent")
+def test_the_machine_twin_is_fitted_on_the_machine_part_only_and_judges_the_matrix(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(REPO)
+    target = tmp_path / "system1_machine_twin.yaml"
+    monkeypatch.setattr(Paths, "machine_twin", property(lambda self: target))
+    assert main(["machine-twin", "--quick"]) == 0
+    assert str(target) in capsys.readouterr().out
+    fitted = yaml.safe_load(target.read_text())["calibration"]
+    data = read_dataset(REPO / REFERENCE / "system1_zemax.npz", load(REPO / "beamlines" / "system1.yaml"))
+    n, split = len(data.dofs), fitted["split"]
+    _, machine_rows = split_indices(len(data.dofs), 300)
+    assert fitted["data"]["sha256"] == subset(data, machine_rows, "").sha256  # the machine part's rows, no others
+    assert split["held_out_samples"] == round(0.1 * (n - 300))  # a tenth of the machine part, never the rest
+    assert split["train_samples"] == 200  # --quick caps the fit
+    assert 0.0 < fitted["held_out"]["wmae_mean"] < 0.8 * fitted["drawing_held_out"]["wmae_mean"]
+    twin = load(target)
+    assert twin.dof_names == load(REPO / "beamlines" / "system1.yaml").dof_names
+    out = tmp_path / "matrix"
+    agent = "checkpoints/agents/system1-attention-42.pt"
+    args = ["matrix", "--quick", "--max-k", "3", "--machine", "twin", "--agents", f"a={agent}", "--out", str(out)]
+    assert main(args) == 0
+    assert "machine stand-in (twin)" in (out / "matrix.md").read_text()
