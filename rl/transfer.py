@@ -156,6 +156,45 @@ def prepare_machine_twin(paths: Paths, seed: int = 0, quick: bool = False) -> di
     return result.report["held_out"]
 
 
+def judges_report(paths: Paths, limit: int | None = None) -> list[dict]:
+    """How well each environment predicts machine samples it never saw (mm): the drawing and the calibrated
+    twin on the whole machine part, the MLP stand-in on its own held-out rows, the machine twin on its held-out
+    tenth (``limit``: only the first rows of each, for quick checks). A judge whose error is near epsilon
+    cannot tell an agent that reached epsilon from one that did not."""
+    from optics_twin.calibrate import training_rows
+    from optics_twin.calibrate.errors import error_summary
+    from optics_twin.surrogate import load as load_surrogate
+
+    nominal = load(paths.beamline)
+    data = read_dataset(paths.data, nominal)
+    _, machine_rows = split_indices(len(data.dofs), paths.calibration_samples)
+    machine = subset(data, machine_rows, f"machine part of split {SPLIT_SEED}")
+    everything = (machine.dofs, machine.states, machine.valid)
+    judged = [
+        ("drawing", paths.beamline, RaytraceBackend(nominal), everything, "the machine part"),
+        ("calibrated twin", paths.calibrated, RaytraceBackend(load(paths.calibrated)), everything, "the machine part"),
+    ]
+    mlp_rows = None
+    if paths.machine.is_file():
+        held = load_surrogate(paths.machine).checkpoint["heldout"]
+        mlp_rows = (np.asarray(held["dofs"], float), np.asarray(held["states"], float), np.asarray(held["valid"], bool))
+        mlp = SurrogateBackend(nominal, paths.machine)
+        judged.append(("machine stand-in (MLP)", paths.machine, mlp, mlp_rows, "its held-out rows"))
+    if paths.machine_twin.is_file():
+        twin = load(paths.machine_twin)
+        _, held_rows = training_rows(twin, machine)
+        rows = (machine.dofs[held_rows], machine.states[held_rows], machine.valid[held_rows])
+        same = mlp_rows is not None and mlp_rows[0].shape == rows[0].shape and np.array_equal(mlp_rows[0], rows[0])
+        which = "the MLP's held-out rows" if same else "its held-out tenth"
+        judged.append(("machine stand-in (twin)", paths.machine_twin, RaytraceBackend(twin), rows, which))
+    out = []
+    for name, path, backend, (dofs, states, valid), which in judged:
+        dofs, states, valid = dofs[:limit], states[:limit], valid[:limit]
+        summary = error_summary(*backend.state(dofs), states, valid)
+        out.append({"model": name, "file": str(path), "rows": which, **summary})
+    return out
+
+
 def calibration_part(paths: Paths) -> Dataset:
     """The calibration part of the one split: the only samples a calibration or a spec may look at."""
     data = read_dataset(paths.data, load(paths.beamline))
@@ -335,9 +374,10 @@ def build_parser() -> cli.Parser:
     parser = cli.Parser(prog="python -m rl.transfer", description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "command",
-        choices=["prepare", "size-readout", "matrix", "spread", "machine-twin"],
+        choices=["prepare", "size-readout", "matrix", "spread", "machine-twin", "judges"],
         help="make the machine and twin; refit only the twin's size readout (on the calibration part); evaluate; "
-        "size a randomisation spec against the twin's residual; or make a traced machine stand-in",
+        "size a randomisation spec against the twin's residual; make a traced machine stand-in; or score every "
+        "environment on machine samples it never saw",
     )
     parser.add_argument("--system", choices=["system1", "system2"], default="system1", help="which beamline")
     parser.add_argument("--calibration-samples", type=cli.at_least(10), default=300, help="samples a user measures")
@@ -394,6 +434,21 @@ def main(argv: list[str] | None = None) -> int:
                 f"machine stand-in {paths.machine_twin}: held-out WMAE on machine samples mean "
                 f"{held['wmae_mean']:.4f} mm, median {held['wmae_median']:.4f} mm"
             )
+            return 0
+        if args.command == "judges":
+            _need_data_and_twin(paths)
+            lines = [
+                f"| {args.system} model | scored on | samples | mean WMAE (mm) | median | within 0.05 | within 0.1 "
+                "| beam arrival agrees |",
+                "|---|---|---|---|---|---|---|---|",
+            ]
+            for r in judges_report(paths, 40 if args.quick else None):
+                lines.append(
+                    f"| {r['model']} (`{r['file']}`) | {r['rows']} | {r['scored']} | {r['wmae_mean']:.4f} | "
+                    f"{r['wmae_median']:.4f} | {100 * r['within']['0.05']:.1f} % | {100 * r['within']['0.1']:.1f} % | "
+                    f"{100 * r['beam_arrival_agreement']:.1f} % |"
+                )
+            print("\n".join(lines))
             return 0
         if args.command == "size-readout":
             _need_data_and_twin(paths)

@@ -8,7 +8,7 @@ from optics_twin.backends import SurrogateBackend
 from optics_twin.beamline import load
 from optics_twin.reference import read_dataset
 from optics_twin.schema import BeamlineError
-from rl.transfer import REFERENCE, Paths, cell_metrics, main, split_indices, subset
+from rl.transfer import REFERENCE, Paths, cell_metrics, judges_report, main, split_indices, subset
 from tests.conftest import REPO
 
 
@@ -134,6 +134,9 @@ def test_the_machine_twin_is_fitted_on_the_machine_part_only_and_judges_the_matr
     assert split["held_out_samples"] == round(0.1 * (n - 300))  # a tenth of the machine part, never the rest
     assert split["train_samples"] == 200  # --quick caps the fit
     assert 0.0 < fitted["held_out"]["wmae_mean"] < 0.8 * fitted["drawing_held_out"]["wmae_mean"]
+    judged = {r["model"]: r for r in judges_report(Paths("system1", 300), limit=60)}
+    assert judged["machine stand-in (twin)"]["rows"] == "the MLP's held-out rows"  # one seeded tenth for both judges
+    assert judged["machine stand-in (twin)"]["wmae_mean"] < judged["drawing"]["wmae_mean"]
     twin = load(target)
     assert twin.dof_names == load(REPO / "beamlines" / "system1.yaml").dof_names
     out = tmp_path / "matrix"
