@@ -108,6 +108,18 @@ class Paths:
         return REFERENCE / f"{self.system}_zemax.npz"
 
 
+def split_parts(paths: Paths) -> tuple[Beamline, Dataset, Dataset]:
+    """The drawing, and the one split's calibration and machine parts of its reference data."""
+    beamline = load(paths.beamline)
+    data = read_dataset(paths.data, beamline)
+    calibration_rows, machine_rows = split_indices(len(data.dofs), paths.calibration_samples)
+    return (
+        beamline,
+        subset(data, calibration_rows, f"calibration part of split {SPLIT_SEED}"),
+        subset(data, machine_rows, f"machine part of split {SPLIT_SEED}"),
+    )
+
+
 def prepare(paths: Paths, seed: int = 0, quick: bool = False) -> dict:
     """Split the reference data, fit the machine stand-in on the machine part and calibrate the drawing on
     the calibration part; write both and return what was measured."""
@@ -116,15 +128,11 @@ def prepare(paths: Paths, seed: int = 0, quick: bool = False) -> dict:
     from optics_twin.surrogate import FitConfig
     from optics_twin.surrogate import fit as fit_surrogate
 
-    beamline = load(paths.beamline)
-    data = read_dataset(paths.data, beamline)
-    calibration_rows, machine_rows = split_indices(len(data.dofs), paths.calibration_samples)
-    machine = subset(data, machine_rows, f"machine part of split {SPLIT_SEED}")
+    beamline, part, machine = split_parts(paths)
     config = FitConfig(seed=seed, epochs=50 if quick else 1000)
-    source = {"kind": "data", "path": machine.path, "sha256": machine.sha256, "samples": len(machine_rows)}
+    source = {"kind": "data", "path": machine.path, "sha256": machine.sha256, "samples": len(machine.dofs)}
     checkpoint = fit_surrogate(machine.dofs, machine.states, machine.valid, beamline, config, source)
     save_checkpoint(paths.machine, checkpoint)
-    part = subset(data, calibration_rows, f"calibration part of split {SPLIT_SEED}")
     settings = FitSettings(seed=seed, iterations=6 if quick else 40, restarts=0 if quick else 3)
     result = calibrate(beamline, part, holdout=0.0, seed=seed, settings=settings, show_progress=not quick)
     save(result, paths.calibrated)
@@ -136,10 +144,7 @@ def prepare_machine_twin(paths: Paths, seed: int = 0, quick: bool = False) -> di
     machine stand-in; return its held-out error summary (mm)."""
     from optics_twin.calibrate import FitSettings, calibrate, save
 
-    beamline = load(paths.beamline)
-    data = read_dataset(paths.data, beamline)
-    _, machine_rows = split_indices(len(data.dofs), paths.calibration_samples)
-    machine = subset(data, machine_rows, f"machine part of split {SPLIT_SEED}")
+    beamline, _, machine = split_parts(paths)
     settings = FitSettings(seed=seed, iterations=6 if quick else 40, restarts=0 if quick else 3)
     command = f"python -m rl.transfer machine-twin --system {paths.system}"
     result = calibrate(
@@ -165,10 +170,7 @@ def judges_report(paths: Paths, limit: int | None = None) -> list[dict]:
     from optics_twin.calibrate.errors import error_summary
     from optics_twin.surrogate import load as load_surrogate
 
-    nominal = load(paths.beamline)
-    data = read_dataset(paths.data, nominal)
-    _, machine_rows = split_indices(len(data.dofs), paths.calibration_samples)
-    machine = subset(data, machine_rows, f"machine part of split {SPLIT_SEED}")
+    nominal, _, machine = split_parts(paths)
     everything = (machine.dofs, machine.states, machine.valid)
     judged = [
         ("drawing", paths.beamline, RaytraceBackend(nominal), everything, "the machine part"),
@@ -197,9 +199,7 @@ def judges_report(paths: Paths, limit: int | None = None) -> list[dict]:
 
 def calibration_part(paths: Paths) -> Dataset:
     """The calibration part of the one split: the only samples a calibration or a spec may look at."""
-    data = read_dataset(paths.data, load(paths.beamline))
-    calibration_rows, _ = split_indices(len(data.dofs), paths.calibration_samples)
-    return subset(data, calibration_rows, f"calibration part of split {SPLIT_SEED}")
+    return split_parts(paths)[1]
 
 
 def spread_report(paths: Paths, spec_path: str, samples: int, seed: int) -> dict:
