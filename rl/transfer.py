@@ -197,6 +197,21 @@ def judges_report(paths: Paths, limit: int | None = None) -> list[dict]:
     return out
 
 
+def judges_markdown(rows: list[dict], system: str) -> str:
+    lines = [
+        f"| {system} model | scored on | samples | mean WMAE (mm) | median | within 0.05 | within 0.1 "
+        "| beam arrival agrees |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['model']} (`{r['file']}`) | {r['rows']} | {r['scored']} | {r['wmae_mean']:.4f} | "
+            f"{r['wmae_median']:.4f} | {100 * r['within']['0.05']:.1f} % | {100 * r['within']['0.1']:.1f} % | "
+            f"{100 * r['beam_arrival_agreement']:.1f} % |"
+        )
+    return "\n".join(lines)
+
+
 def calibration_part(paths: Paths) -> Dataset:
     """The calibration part of the one split: the only samples a calibration or a spec may look at."""
     return split_parts(paths)[1]
@@ -416,9 +431,9 @@ def main(argv: list[str] | None = None) -> int:
     paths = Paths(args.system, args.calibration_samples)
     started = time.perf_counter()
     try:
+        if args.command in ("prepare", "machine-twin") and not paths.data.is_file():
+            raise BeamlineError(f"{paths.data}: the reference data is not there (../shared/reference)")
         if args.command == "prepare":
-            if not paths.data.is_file():
-                raise BeamlineError(f"{paths.data}: the reference data is not there (../shared/reference)")
             report = prepare(paths, args.seed, args.quick)
             print(
                 f"machine stand-in {paths.machine}: held-out WMAE on machine samples "
@@ -427,8 +442,6 @@ def main(argv: list[str] | None = None) -> int:
             print(f"calibrated twin {paths.calibrated} (on the {args.calibration_samples}-sample calibration part)")
             return 0
         if args.command == "machine-twin":
-            if not paths.data.is_file():
-                raise BeamlineError(f"{paths.data}: the reference data is not there (../shared/reference)")
             held = prepare_machine_twin(paths, args.seed, args.quick)
             print(
                 f"machine stand-in {paths.machine_twin}: held-out WMAE on machine samples mean "
@@ -437,18 +450,7 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.command == "judges":
             _need_data_and_twin(paths)
-            lines = [
-                f"| {args.system} model | scored on | samples | mean WMAE (mm) | median | within 0.05 | within 0.1 "
-                "| beam arrival agrees |",
-                "|---|---|---|---|---|---|---|---|",
-            ]
-            for r in judges_report(paths, 40 if args.quick else None):
-                lines.append(
-                    f"| {r['model']} (`{r['file']}`) | {r['rows']} | {r['scored']} | {r['wmae_mean']:.4f} | "
-                    f"{r['wmae_median']:.4f} | {100 * r['within']['0.05']:.1f} % | {100 * r['within']['0.1']:.1f} % | "
-                    f"{100 * r['beam_arrival_agreement']:.1f} % |"
-                )
-            print("\n".join(lines))
+            print(judges_markdown(judges_report(paths, 40 if args.quick else None), args.system))
             return 0
         if args.command == "size-readout":
             _need_data_and_twin(paths)
