@@ -186,7 +186,7 @@ def judges_report(paths: Paths, limit: int | None = None) -> list[dict]:
         twin = load(paths.machine_twin)
         _, held_rows = training_rows(twin, machine)
         rows = (machine.dofs[held_rows], machine.states[held_rows], machine.valid[held_rows])
-        same = mlp_rows is not None and mlp_rows[0].shape == rows[0].shape and np.array_equal(mlp_rows[0], rows[0])
+        same = mlp_rows is not None and np.array_equal(mlp_rows[0], rows[0])
         which = "the MLP's held-out rows" if same else "its held-out tenth"
         judged.append(("machine stand-in (twin)", paths.machine_twin, RaytraceBackend(twin), rows, which))
     out = []

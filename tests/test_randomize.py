@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import optics_twin
-from optics_twin.randomize import RandomizationSpec, RandomizedBackend, RandomizedBeamline, spot_spread
+from optics_twin.randomize import SPEC_FIELDS, RandomizationSpec, RandomizedBackend, RandomizedBeamline, spot_spread
 from optics_twin.schema import BeamlineError
 from rl.env import BeamlineAlignVector
 from tests.conftest import REPO
@@ -85,3 +85,22 @@ def test_a_spec_without_errors_spreads_nothing_and_small_errors_spread_in_propor
 def test_bad_specs_are_named(raw, text):
     with pytest.raises(BeamlineError, match=text):
         RandomizationSpec.parse(raw, "spec.yaml")
+
+
+def test_system2s_spec_is_the_narrow_spec_at_045_of_its_widths():
+    """beamlines/randomization_system2.yaml claims 0.45 of randomization_narrow.yaml's optical widths
+    (readout noise unchanged): on system2's twin its draws spread the spot about 0.45 times as far."""
+    beamline = optics_twin.load(REPO / "beamlines" / "system2_calibrated_300.yaml")
+    narrow = RandomizationSpec.read(REPO / "beamlines" / "randomization_narrow.yaml")
+    system2 = RandomizationSpec.read(REPO / "beamlines" / "randomization_system2.yaml")
+    for group, fields in SPEC_FIELDS.items():
+        for field in fields:
+            if field != "noise":
+                assert system2.width(group, field) == pytest.approx(0.45 * narrow.width(group, field))
+    np.testing.assert_array_equal(system2.noise, narrow.noise)
+    noiseless = [
+        RandomizationSpec({**spec.widths, "readout": {**spec.widths["readout"], "noise": [0.0] * 4}})
+        for spec in (narrow, system2)
+    ]
+    spreads = [np.median(spot_spread(beamline, spec, samples=64)) for spec in noiseless]
+    assert 0.35 < spreads[1] / spreads[0] < 0.55

@@ -129,7 +129,7 @@ def test_the_machine_twin_is_fitted_on_the_machine_part_only_and_judges_the_matr
     fitted = yaml.safe_load(target.read_text())["calibration"]
     data = read_dataset(REPO / REFERENCE / "system1_zemax.npz", load(REPO / "beamlines" / "system1.yaml"))
     n, split = len(data.dofs), fitted["split"]
-    _, machine_rows = split_indices(len(data.dofs), 300)
+    _, machine_rows = split_indices(n, 300)
     assert fitted["data"]["sha256"] == subset(data, machine_rows, "").sha256  # the machine part's rows, no others
     assert split["held_out_samples"] == round(0.1 * (n - 300))  # a tenth of the machine part, never the rest
     assert split["train_samples"] == 200  # --quick caps the fit
