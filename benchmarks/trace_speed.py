@@ -1,13 +1,16 @@
 """Tracer speed: ray-surface interactions per second, and the latency of one state() call.
 
-    python benchmarks/trace_speed.py [--threads 1 2] [--rays N] [--repeats R] [--device cuda]
+    python benchmarks/trace_speed.py [--threads 1 2] [--rays N] [--repeats R] [--device cuda] [--compiled]
 
 For system1 and system2, at 1, 64 and 1024 configurations x the default ray count, in float64 and
 float32, prints the time per batched trace and the ray-surface interactions per second it amounts
 to (configurations x rays x (mirrors + detector) / time), for each torch thread count asked for, on
 CPU (and on the GPU with --device cuda where one is available). Configurations are random DOF
 vectors inside the YAML's ranges. The median of ``--repeats`` timed calls is reported after one
-warm-up call.
+warm-up call. With ``--compiled``, each row also times :class:`optics_twin.compiled.CompiledStates`
+(the same states through ``torch.compile``, compiled for exactly that batch size; the compilation,
+tens of seconds per shape, is printed and not timed) and the largest difference between its states
+and the eager ones (mm).
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import numpy as np
 import torch
 
 import optics_twin
+from optics_twin.compiled import CompiledStates
 
 BEAMLINES = Path(__file__).resolve().parents[1] / "beamlines"
 
@@ -47,6 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--rays", type=int, default=None, help="default: each YAML's ray count")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--compiled", action="store_true", help="also time the torch.compile path")
     return parser
 
 
@@ -56,6 +61,9 @@ def main(argv=None) -> None:
     print(f"torch {torch.__version__}, device {args.device}, {torch.get_num_threads()} threads by default")
     columns = ("beamline", "threads", "dtype", "configs", "rays", "ms/call", "interactions/s")
     widths = (8, 7, 7, 7, 6, 9, 15)
+    if args.compiled:
+        columns += ("compiled ms", "compiled /s", "speed-up", "max diff mm", "compile s")
+        widths += (11, 12, 8, 11, 9)
     print(" ".join(f"{c:>{w}}" for c, w in zip(columns, widths, strict=True)))
     for threads in args.threads:
         torch.set_num_threads(threads)
@@ -76,6 +84,22 @@ def main(argv=None) -> None:
                     with torch.no_grad():
                         seconds = timed(call, args.repeats if batch < 1024 else max(2, args.repeats // 2), args.device)
                     rate = batch * n_rays * surfaces / seconds
+                    extra = ()
+                    if args.compiled:  # compiled for exactly this batch size
+                        fast = CompiledStates(beamline, n_rays=n_rays, dtype=dtype, device=args.device, buckets=[batch])
+                        start = time.perf_counter()
+                        compiled_states, _ = fast(dofs)
+                        compile_seconds = time.perf_counter() - start
+                        eager_states, _ = beamline.state(dofs, n_rays=n_rays, dtype=dtype, device=args.device)
+                        diff = float((compiled_states - eager_states).abs().max())
+                        fast_seconds = timed(lambda f=fast, d=dofs: f(d), args.repeats, args.device)
+                        extra = (
+                            f"{1e3 * fast_seconds:.3f}",
+                            f"{batch * n_rays * surfaces / fast_seconds:.3e}",
+                            f"{seconds / fast_seconds:.1f}x",
+                            f"{diff:.1e}",
+                            f"{compile_seconds:.0f}",
+                        )
                     cells = (
                         name,
                         threads,
@@ -84,6 +108,7 @@ def main(argv=None) -> None:
                         n_rays,
                         f"{1e3 * seconds:.2f}",
                         f"{rate:.3e}",
+                        *extra,
                     )
                     print(" ".join(f"{c:>{w}}" for c, w in zip(cells, widths, strict=True)))
 

@@ -296,14 +296,23 @@ class Beamline:
         ``dofs``: (B, D) adjustable-DOF offsets (torch keeps gradients); ``offsets``: (K + 1, 6) or
         (B, K + 1, 6) extra offsets for any pose number (see :meth:`offsets_from_settings`).
         """
-        nominal = np.concatenate([self.nominal_poses, self.detector_pose[None]], axis=0)
-        poses = torch.as_tensor(nominal, dtype=dtype, device=device).expand(batch, -1, -1)
+        nominal, selection = self.pose_tensors(dtype, device)
+        poses = nominal.expand(batch, -1, -1)
         if dofs is not None:
-            selection = torch.as_tensor(self._selection, dtype=dtype, device=device)
             poses = poses + torch.einsum("bj,jkf->bkf", dofs, selection)
         if offsets is not None:
             poses = poses + torch.as_tensor(offsets, dtype=dtype, device=device)
         return poses[:, :-1], poses[:, -1]
+
+    def pose_tensors(self, dtype=torch.float64, device=None) -> tuple[torch.Tensor, torch.Tensor]:
+        """The nominal poses of the mirrors and the detector, (K + 1, 6) mm and degrees, and the motion
+        model as a (D, K + 1, 6) tensor: DOF vector ``dofs`` (B, D) puts the elements at
+        ``nominal + einsum("bj,jkf->bkf", dofs, selection)``."""
+        nominal = np.concatenate([self.nominal_poses, self.detector_pose[None]], axis=0)
+        return (
+            torch.as_tensor(nominal, dtype=dtype, device=device),
+            torch.as_tensor(self._selection, dtype=dtype, device=device),
+        )
 
     def trace(
         self,

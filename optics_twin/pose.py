@@ -53,21 +53,34 @@ def pose_to_frame(pose: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     return rotation_matrix(pose[..., 3:6]), pose[..., 0:3]
 
 
+def _rotate(rotation: torch.Tensor, vectors: torch.Tensor) -> torch.Tensor:
+    """``rotation (..., 3, 3) @ vectors (..., 3, N)``.
+
+    Under ``torch.compile`` the product is written out component by component: inductor then fuses it
+    with the ray arithmetic on either side into one loop, where a batched matmul is an external call
+    that splits the loop and sends every intermediate array through memory.
+    """
+    if not torch.compiler.is_compiling():
+        return rotation @ vectors
+    rows = [sum(rotation[..., i, j, None] * vectors[..., j, :] for j in range(3)) for i in range(3)]
+    return torch.stack(rows, dim=-2)
+
+
 def to_local(points: torch.Tensor, rotation: torch.Tensor, origin: torch.Tensor) -> torch.Tensor:
     """Global points ``(B, 3, N)`` (mm) into the local frame of ``rotation (B, 3, 3)``, ``origin (B, 3)``."""
-    return rotation.transpose(-1, -2) @ (points - origin[..., :, None])
+    return _rotate(rotation.transpose(-1, -2), points - origin[..., :, None])
 
 
 def to_global(points: torch.Tensor, rotation: torch.Tensor, origin: torch.Tensor) -> torch.Tensor:
     """Local points ``(B, 3, N)`` (mm) back into the global frame: ``R @ p + origin``."""
-    return rotation @ points + origin[..., :, None]
+    return _rotate(rotation, points) + origin[..., :, None]
 
 
 def vectors_to_local(vectors: torch.Tensor, rotation: torch.Tensor) -> torch.Tensor:
     """Global direction vectors ``(B, 3, N)`` into the local frame (rotation only)."""
-    return rotation.transpose(-1, -2) @ vectors
+    return _rotate(rotation.transpose(-1, -2), vectors)
 
 
 def vectors_to_global(vectors: torch.Tensor, rotation: torch.Tensor) -> torch.Tensor:
     """Local direction vectors ``(B, 3, N)`` back into the global frame (rotation only)."""
-    return rotation @ vectors
+    return _rotate(rotation, vectors)

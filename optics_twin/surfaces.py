@@ -112,9 +112,8 @@ class Plane(Surface):
         return torch.where(hit, t0, 0.0), hit
 
     def normal(self, p):
-        n = torch.zeros_like(p)
-        n[:, 2] = 1.0
-        return n
+        zero = torch.zeros_like(p[:, 0])
+        return torch.stack([zero, zero, zero + 1.0], dim=1)
 
 
 @dataclass(frozen=True)
@@ -141,8 +140,7 @@ class Sphere(Surface):
 
     def normal(self, p):
         n = p * (-1.0 / _per_config(self.radius, 3))  # (centre - p) / R with the centre at (0, 0, R)
-        n[:, 2] += 1.0
-        return n
+        return torch.stack([n[:, 0], n[:, 1], n[:, 2] + 1.0], dim=1)
 
 
 @dataclass(frozen=True)
@@ -175,12 +173,11 @@ class Cylinder(Surface):
         return _nearest_forward(t0, _vertex_side(p, d, a, b, c, R))
 
     def normal(self, p):
-        n = torch.zeros_like(p)
         k = self._curved
         R = _per_config(self.radius, 2)
-        n[:, k] = -p[:, k] / R
-        n[:, 2] = (R - p[:, 2]) / R
-        return n
+        components = [torch.zeros_like(p[:, 0])] * 2 + [(R - p[:, 2]) / R]
+        components[k] = -p[:, k] / R
+        return torch.stack(components, dim=1)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,104 @@
+"""A beamline's spot states through ``torch.compile``: the same answer as :meth:`Beamline.state`, faster.
+
+Eager torch pays a fixed cost for each of the ~500 small operations of one trace (about 1-3 ms
+whatever the ray count) and sends every intermediate array through memory. Compiled, the poses, each
+mirror's intersection, aperture test and reflection, and the spot's moments become a dozen fused
+loops. Compiled code is specialised to its batch size, so a batch is padded (with nominal
+configurations, whose answers are dropped) up to the next of a few fixed sizes, ``buckets``, and one
+larger than the largest is cut into pieces of that size: at most ``len(buckets)`` compilations, each
+20-40 s on a 2-core CPU the first time a process meets it (inductor keeps the kernels in its on-disk
+cache, so a later process starts faster). Symbolic batch sizes (``torch.compile(dynamic=True)``)
+compile once but ran half as fast.
+
+Numbers agree with the eager tracer to rounding (the fused arithmetic is ordered differently: within
+1e-13 mm in float64, measured in ``tests/test_compiled.py``). Use it where the same beamline is traced
+many times without gradients (benchmarks, large sweeps, an environment's steps); where gradients are
+wanted (calibration, the model-based aligner) it hands over to the eager tracer.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from optics_twin.beamline import Beamline, apply_readout
+from optics_twin.ellipse import spot_stats
+from optics_twin.tracer import trace
+
+
+class CompiledStates:
+    """``states, valid = CompiledStates(beamline)(dofs)``: :meth:`Beamline.state` through ``torch.compile``.
+
+    Args:
+        beamline: the beamline to trace.
+        n_rays: rays per configuration (default: the YAML's ``rays``); ``seed`` as in :meth:`Beamline.rays`.
+        dtype, device: of the trace (float64 on the CPU by default).
+        buckets: the batch sizes compiled, ascending; a batch is padded to the smallest that holds it.
+    """
+
+    def __init__(
+        self,
+        beamline: Beamline,
+        *,
+        n_rays: int | None = None,
+        seed: int | None = None,
+        dtype: torch.dtype = torch.float64,
+        device=None,
+        buckets: tuple[int, ...] = (1, 4, 16, 64),
+    ):
+        if not buckets or any(b < 1 for b in buckets) or list(buckets) != sorted(set(buckets)):
+            raise ValueError(f"buckets must be distinct positive batch sizes in ascending order, got {buckets}")
+        self.beamline = beamline
+        self.n_rays = n_rays or beamline.n_rays
+        self.seed = seed
+        self.dtype = dtype
+        self.device = torch.device(device or "cpu")
+        self._origins, self._directions = beamline.rays(self.n_rays, seed, dtype, self.device)
+        self._nominal, self._selection = beamline.pose_tensors(dtype, self.device)
+        self._min_rays = beamline.min_arrived(self.n_rays)
+        self.buckets = tuple(int(b) for b in buckets)
+        # dynamo's limit of compiled versions is per function, shared by every instance of this class:
+        # room for a few beamlines x buckets x dtypes
+        torch._dynamo.config.recompile_limit = max(torch._dynamo.config.recompile_limit, 64)
+        self._compiled = torch.compile(self._traced_states, dynamic=False, fullgraph=True)
+
+    def _traced_states(self, dofs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        poses = self._nominal + torch.einsum("bj,jkf->bkf", dofs, self._selection)
+        result = trace(
+            self.beamline.mirrors, self.beamline.detector, self._origins, self._directions, poses[:, :-1], poses[:, -1]
+        )
+        stats = spot_stats(result.u, result.v, result.arrived, self._min_rays)
+        return stats.state, stats.valid
+
+    def __call__(self, dofs):
+        """Spot states for DOF vectors ``dofs`` (n, D) or (D,) (mm, degrees): ``(states (n, 4) mm, valid (n,))``.
+
+        numpy in, numpy out; torch in, torch out, as :meth:`Beamline.state`. A torch input that requires
+        gradients is traced by the eager tracer, which keeps the autograd graph.
+        """
+        beamline = self.beamline
+        if isinstance(dofs, torch.Tensor) and dofs.requires_grad and torch.is_grad_enabled():
+            return beamline.state(dofs, n_rays=self.n_rays, seed=self.seed, dtype=self.dtype, device=self.device)
+        as_torch = isinstance(dofs, torch.Tensor)
+        single = np.ndim(dofs) == 1
+        dofs_t = beamline._as_dofs(dofs, self.dtype, self.device)
+        if dofs_t.shape[0] == 0:
+            return beamline.state(dofs, n_rays=self.n_rays, seed=self.seed, dtype=self.dtype, device=self.device)
+        largest = self.buckets[-1]
+        slopes = beamline.readout_slopes if beamline.readout_slopes.any() else None
+        states, valid = [], []
+        with torch.no_grad():
+            for start in range(0, dofs_t.shape[0], largest):
+                part = dofs_t[start : start + largest]
+                size = next(b for b in self.buckets if b >= part.shape[0])
+                pad = part.new_zeros(size - len(part), part.shape[1])
+                state, ok = (t[: len(part)] for t in self._compiled(torch.cat([part, pad]) if len(pad) else part))
+                state = apply_readout(state, ok, beamline.readout_scale, beamline.readout_offset, slopes, part)
+                states.append(state)
+                valid.append(ok)
+        states_t, valid_t = (states[0], valid[0]) if len(states) == 1 else (torch.cat(states), torch.cat(valid))
+        if single:
+            states_t, valid_t = states_t[0], valid_t[0]
+        if as_torch:
+            return states_t, valid_t
+        return states_t.cpu().numpy(), valid_t.cpu().numpy()
