@@ -60,7 +60,10 @@ class CompiledStates:
         # dynamo's limit of compiled versions is per function, shared by every instance of this class:
         # room for a few beamlines x buckets x dtypes
         torch._dynamo.config.recompile_limit = max(torch._dynamo.config.recompile_limit, 64)
-        self._compiled = torch.compile(self._traced_states, dynamic=False, fullgraph=True)
+        # on the CPU, inductor's C++ wrapper calls the kernels without Python in between: 0.65 ms
+        # instead of 0.86 ms for one system2 configuration, for ~10 s more compilation
+        options = {"cpp_wrapper": True} if self.device.type == "cpu" else None
+        self._compiled = torch.compile(self._traced_states, dynamic=False, fullgraph=True, options=options)
 
     def _traced_states(self, dofs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         poses = self._nominal + torch.einsum("bj,jkf->bkf", dofs, self._selection)
