@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from optics_twin.beamline import Beamline, apply_readout
+from optics_twin.beamline import _MAX_RAYS_PER_CHUNK, Beamline, apply_readout
 from optics_twin.ellipse import spot_stats
 from optics_twin.tracer import trace
 
@@ -33,7 +33,8 @@ class CompiledStates:
         beamline: the beamline to trace.
         n_rays: rays per configuration (default: the YAML's ``rays``); ``seed`` as in :meth:`Beamline.rays`.
         dtype, device: of the trace (float64 on the CPU by default).
-        buckets: the batch sizes compiled, ascending; a batch is padded to the smallest that holds it.
+        buckets: the batch sizes compiled, ascending; a batch is padded to the smallest that holds it
+            (sizes whose rays would pass the eager tracer's memory bound, 2**21 rays per call, are dropped).
     """
 
     def __init__(
@@ -56,7 +57,8 @@ class CompiledStates:
         self._origins, self._directions = beamline.rays(self.n_rays, seed, dtype, self.device)
         self._nominal, self._selection = beamline.pose_tensors(dtype, self.device)
         self._min_rays = beamline.min_arrived(self.n_rays)
-        self.buckets = tuple(int(b) for b in buckets)
+        # as the eager tracer, never more rays in one call than bounds memory to ~1 GB
+        self.buckets = tuple(int(b) for b in buckets if b * self.n_rays <= _MAX_RAYS_PER_CHUNK) or (1,)
         # dynamo's limit of compiled versions is per function, shared by every instance of this class:
         # room for a few beamlines x buckets x dtypes
         torch._dynamo.config.recompile_limit = max(torch._dynamo.config.recompile_limit, 64)

@@ -45,3 +45,9 @@ def test_bad_buckets_are_a_clear_error():
     beamline = optics_twin.load(REPO / "beamlines" / "system1.yaml")
     with pytest.raises(ValueError, match="ascending"):
         CompiledStates(beamline, buckets=(16, 4))
+
+
+def test_buckets_keep_to_the_eager_tracers_memory_bound():
+    beamline = optics_twin.load(REPO / "beamlines" / "system1.yaml")
+    assert CompiledStates(beamline, n_rays=2**16, buckets=(1, 4, 16, 64)).buckets == (1, 4, 16)
+    assert CompiledStates(beamline, n_rays=2**21, buckets=(4,)).buckets == (1,)
