@@ -10,8 +10,9 @@ larger than the largest is cut into pieces of that size: at most ``len(buckets)`
 cache, so a later process starts faster). Symbolic batch sizes (``torch.compile(dynamic=True)``)
 compile once but ran half as fast.
 
-Numbers agree with the eager tracer to rounding (the fused arithmetic is ordered differently: within
-1e-13 mm in float64, measured in ``tests/test_compiled.py``). Use it where the same beamline is traced
+Numbers agree with the eager tracer to rounding (the fused arithmetic is ordered differently): at most
+1.6e-14 mm in float64 on system1 and system2 (``benchmarks/trace_speed.py --compiled``);
+``tests/test_compiled.py`` holds 1e-12 mm. Use it where the same beamline is traced
 many times without gradients (benchmarks, large sweeps, an environment's steps); where gradients are
 wanted (calibration, the model-based aligner) it hands over to the eager tracer.
 """
