@@ -8,8 +8,8 @@ to (configurations x rays x (mirrors + detector) / time), for each torch thread 
 CPU (and on the GPU with --device cuda where one is available). Configurations are random DOF
 vectors inside the YAML's ranges. The median of ``--repeats`` timed calls is reported after one
 warm-up call. With ``--compiled``, each row also times :class:`optics_twin.compiled.CompiledStates`
-(the same states through ``torch.compile``, compiled for exactly that batch size; the compilation,
-tens of seconds per shape, is printed and not timed) and the largest difference between its states
+(the same states through ``torch.compile`` with its default batch sizes; the compilation, tens of
+seconds per shape, is printed and not timed) and the largest difference between its states
 and the eager ones (mm).
 """
 
@@ -85,8 +85,8 @@ def main(argv=None) -> None:
                         seconds = timed(call, args.repeats if batch < 1024 else max(2, args.repeats // 2), args.device)
                     rate = batch * n_rays * surfaces / seconds
                     extra = ()
-                    if args.compiled:  # compiled for exactly this batch size
-                        fast = CompiledStates(beamline, n_rays=n_rays, dtype=dtype, device=args.device, buckets=[batch])
+                    if args.compiled:  # default batch sizes: what a user gets
+                        fast = CompiledStates(beamline, n_rays=n_rays, dtype=dtype, device=args.device)
                         start = time.perf_counter()
                         compiled_states, _ = fast(dofs)
                         compile_seconds = time.perf_counter() - start

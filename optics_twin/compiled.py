@@ -5,7 +5,8 @@ whatever the ray count) and sends every intermediate array through memory. Compi
 mirror's intersection, aperture test and reflection, and the spot's moments become a dozen fused
 loops. Compiled code is specialised to its batch size, so a batch is padded (with nominal
 configurations, whose answers are dropped) up to the next of a few fixed sizes, ``buckets``, and one
-larger than the largest is cut into pieces of that size: at most ``len(buckets)`` compilations, each
+larger than the largest is cut into pieces of that size (at most 64k rays a piece, where the fused
+loops' arrays still fit the cache): at most ``len(buckets)`` compilations, each
 20-40 s on a 2-core CPU the first time a process meets it (inductor keeps the kernels in its on-disk
 cache, so a later process starts faster). Symbolic batch sizes (``torch.compile(dynamic=True)``)
 compile once but ran half as fast.
@@ -22,9 +23,14 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from optics_twin.beamline import _MAX_RAYS_PER_CHUNK, Beamline, apply_readout
+from optics_twin.beamline import Beamline, apply_readout
 from optics_twin.ellipse import spot_stats
 from optics_twin.tracer import trace
+
+_RAYS_PER_CALL = 2**16
+"""Most configurations x rays in one compiled call: each mirror's fused loop still stores the rays, and
+up to ~64k rays its arrays stay in the cache. Measured at 64 system2 configurations (4096 rays each) on
+2 cores: pieces of 16, 5.6e7 interactions/s; of 64, 4.1e7."""
 
 
 class CompiledStates:
@@ -34,8 +40,9 @@ class CompiledStates:
         beamline: the beamline to trace.
         n_rays: rays per configuration (default: the YAML's ``rays``); ``seed`` as in :meth:`Beamline.rays`.
         dtype, device: of the trace (float64 on the CPU by default).
-        buckets: the batch sizes compiled, ascending; a batch is padded to the smallest that holds it
-            (sizes whose rays would pass the eager tracer's memory bound, 2**21 rays per call, are dropped).
+        buckets: the batch sizes compiled, ascending; a batch is padded to the smallest that holds it,
+            one larger than the largest goes through in pieces of it. Sizes of more than
+            :data:`_RAYS_PER_CALL` rays are dropped (system2's 4096 rays keep 1, 4 and 16).
     """
 
     def __init__(
@@ -58,8 +65,7 @@ class CompiledStates:
         self._origins, self._directions = beamline.rays(self.n_rays, seed, dtype, self.device)
         self._nominal, self._selection = beamline.pose_tensors(dtype, self.device)
         self._min_rays = beamline.min_arrived(self.n_rays)
-        # as the eager tracer, never more rays in one call than bounds memory to ~1 GB
-        self.buckets = tuple(int(b) for b in buckets if b * self.n_rays <= _MAX_RAYS_PER_CHUNK) or (1,)
+        self.buckets = tuple(int(b) for b in buckets if b * self.n_rays <= _RAYS_PER_CALL) or (1,)
         # dynamo's limit of compiled versions is per function, shared by every instance of this class:
         # room for a few beamlines x buckets x dtypes
         torch._dynamo.config.recompile_limit = max(torch._dynamo.config.recompile_limit, 64)

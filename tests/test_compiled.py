@@ -47,7 +47,8 @@ def test_bad_buckets_are_a_clear_error():
         CompiledStates(beamline, buckets=(16, 4))
 
 
-def test_buckets_keep_to_the_eager_tracers_memory_bound():
+def test_buckets_keep_each_call_within_64k_rays():
     beamline = optics_twin.load(REPO / "beamlines" / "system1.yaml")
-    assert CompiledStates(beamline, n_rays=2**16, buckets=(1, 4, 16, 64)).buckets == (1, 4, 16)
-    assert CompiledStates(beamline, n_rays=2**21, buckets=(4,)).buckets == (1,)
+    assert CompiledStates(beamline, n_rays=1024, buckets=(1, 4, 16, 64)).buckets == (1, 4, 16, 64)
+    assert CompiledStates(beamline, n_rays=4096, buckets=(1, 4, 16, 64)).buckets == (1, 4, 16)
+    assert CompiledStates(beamline, n_rays=2**17, buckets=(4,)).buckets == (1,)
