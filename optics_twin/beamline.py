@@ -343,9 +343,7 @@ class Beamline:
         result = self.trace(dofs, **kwargs)
         n = result.u.shape[-1]
         stats = spot_stats(result.u, result.v, result.arrived, self.min_arrived(n))
-        slopes = self.readout_slopes if dofs is not None and self.readout_slopes.any() else None
-        dofs_t = None if slopes is None else self._as_dofs(dofs, stats.state.dtype, stats.state.device)
-        stats.state = apply_readout(stats.state, stats.valid, self.readout_scale, self.readout_offset, slopes, dofs_t)
+        stats.state = self.reported(stats.state, stats.valid, dofs)
         return Spot(stats=stats, launched=n, lost=result.lost_counts(self.element_names), result=result)
 
     def state(self, dofs, *, n_rays: int | None = None, seed: int | None = None, dtype=torch.float64, device=None):
@@ -358,26 +356,42 @@ class Beamline:
             ``(states, valid)``: (n, 4) ``[cx, cy, a, b]`` in mm on the detector, and (n,) bool, False
             where the beam is lost (those rows are zero). numpy in, numpy out; torch in, torch out.
         """
+        n = n_rays or self.n_rays
+
+        def traced(piece: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+            stats = self.spot(piece, n_rays=n, seed=seed, dtype=dtype, device=device).stats
+            return stats.state, stats.valid
+
+        return self.states_in_pieces(dofs, traced, max(1, _MAX_RAYS_PER_CHUNK // n), dtype, device)
+
+    def states_in_pieces(self, dofs, states_of, piece: int, dtype=torch.float64, device=None):
+        """:meth:`state`'s handling of its input and output around ``states_of``, a function from a
+        (b, D) DOF tensor (mm, degrees; b <= ``piece``) to reported ``(states (b, 4) mm, valid (b,))``:
+        checks the DOFs, cuts the batch into pieces, joins the answers; numpy in, numpy out."""
         as_torch = isinstance(dofs, torch.Tensor)
         single = np.ndim(dofs) == 1
         dofs_t = self._as_dofs(dofs, dtype, device)
-        n = n_rays or self.n_rays
         if dofs_t.shape[0] == 0:  # an empty batch has an empty answer
             states_t = dofs_t.new_zeros((0, 4))
             valid_t = torch.zeros(0, dtype=torch.bool, device=dofs_t.device)
             return (states_t, valid_t) if as_torch else (states_t.cpu().numpy(), valid_t.cpu().numpy())
-        chunk = max(1, _MAX_RAYS_PER_CHUNK // n)
-        states, valid = [], []
-        for start in range(0, dofs_t.shape[0], chunk):
-            stats = self.spot(dofs_t[start : start + chunk], n_rays=n, seed=seed, dtype=dtype, device=device).stats
-            states.append(stats.state)
-            valid.append(stats.valid)
-        states_t, valid_t = torch.cat(states), torch.cat(valid)
+        answers = [states_of(dofs_t[start : start + piece]) for start in range(0, dofs_t.shape[0], piece)]
+        if len(answers) == 1:
+            states_t, valid_t = answers[0]
+        else:
+            states_t, valid_t = torch.cat([a[0] for a in answers]), torch.cat([a[1] for a in answers])
         if single:
             states_t, valid_t = states_t[0], valid_t[0]
         if as_torch:
             return states_t, valid_t
         return states_t.detach().cpu().numpy(), valid_t.cpu().numpy()
+
+    def reported(self, state: torch.Tensor, valid: torch.Tensor, dofs=None) -> torch.Tensor:
+        """Traced spot states (B, 4) mm as the detector reports them, after its readout model
+        (``detector.readout``: scale, offset, and slopes in the DOFs ``dofs`` (B, D), mm and degrees)."""
+        slopes = self.readout_slopes if dofs is not None and self.readout_slopes.any() else None
+        dofs_t = None if slopes is None else self._as_dofs(dofs, state.dtype, state.device)
+        return apply_readout(state, valid, self.readout_scale, self.readout_offset, slopes, dofs_t)
 
     def _as_dofs(self, dofs, dtype, device) -> torch.Tensor:
         if isinstance(dofs, np.ndarray) and not dofs.flags.writeable:

@@ -20,10 +20,9 @@ wanted (calibration, the model-based aligner) it hands over to the eager tracer.
 
 from __future__ import annotations
 
-import numpy as np
 import torch
 
-from optics_twin.beamline import Beamline, apply_readout
+from optics_twin.beamline import Beamline
 from optics_twin.ellipse import spot_stats
 from optics_twin.tracer import trace
 
@@ -91,26 +90,12 @@ class CompiledStates:
         beamline = self.beamline
         if isinstance(dofs, torch.Tensor) and dofs.requires_grad and torch.is_grad_enabled():
             return beamline.state(dofs, n_rays=self.n_rays, seed=self.seed, dtype=self.dtype, device=self.device)
-        as_torch = isinstance(dofs, torch.Tensor)
-        single = np.ndim(dofs) == 1
-        dofs_t = beamline._as_dofs(dofs, self.dtype, self.device)
-        if dofs_t.shape[0] == 0:
-            return beamline.state(dofs, n_rays=self.n_rays, seed=self.seed, dtype=self.dtype, device=self.device)
-        largest = self.buckets[-1]
-        slopes = beamline.readout_slopes if beamline.readout_slopes.any() else None
-        states, valid = [], []
+        return beamline.states_in_pieces(dofs, self._states_of_piece, self.buckets[-1], self.dtype, self.device)
+
+    def _states_of_piece(self, part: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Reported states of at most ``buckets[-1]`` configurations, padded to the next compiled size."""
+        size = next(b for b in self.buckets if b >= len(part))
+        pad = part.new_zeros(size - len(part), part.shape[1])
         with torch.no_grad():
-            for start in range(0, dofs_t.shape[0], largest):
-                part = dofs_t[start : start + largest]
-                size = next(b for b in self.buckets if b >= part.shape[0])
-                pad = part.new_zeros(size - len(part), part.shape[1])
-                state, ok = (t[: len(part)] for t in self._compiled(torch.cat([part, pad]) if len(pad) else part))
-                state = apply_readout(state, ok, beamline.readout_scale, beamline.readout_offset, slopes, part)
-                states.append(state)
-                valid.append(ok)
-        states_t, valid_t = (states[0], valid[0]) if len(states) == 1 else (torch.cat(states), torch.cat(valid))
-        if single:
-            states_t, valid_t = states_t[0], valid_t[0]
-        if as_torch:
-            return states_t, valid_t
-        return states_t.cpu().numpy(), valid_t.cpu().numpy()
+            state, ok = (t[: len(part)] for t in self._compiled(torch.cat([part, pad]) if len(pad) else part))
+        return self.beamline.reported(state, ok, part), ok
