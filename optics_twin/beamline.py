@@ -237,6 +237,19 @@ class Beamline:
         """Mirror names in beam order, then the detector's: the keys of :attr:`Spot.lost`."""
         return [m.name for m in self.mirrors] + [self.detector.name]
 
+    def with_wider_camera(self, factor: float) -> Beamline:
+        """The same beamline with a camera ``factor`` (>= 1) times as wide and as high (pixel counts too,
+        so the pitch is kept): a sensor that sees further, nothing else changed. For training, where
+        exploration that carries the spot past the real sensor's edge need not end an episode."""
+        if not factor >= 1.0:
+            raise BeamlineError(f"{self.path}: a wider camera needs a factor >= 1, got {factor!r}")
+        detector = self.spec.detector
+        pixels = None if detector.pixels is None else tuple(round(n * factor) for n in detector.pixels)
+        wider = detector.model_copy(
+            update={"width": detector.width * factor, "height": detector.height * factor, "pixels": pixels}
+        )
+        return Beamline(self.spec.model_copy(update={"detector": wider}), f"{self.path} (camera x{factor:g})")
+
     def min_arrived(self, n_rays: int) -> int:
         """Fewest rays on the sensor that still count as a spot (the detector's min_arrived_fraction)."""
         return max(3, math.ceil(self.spec.detector.min_arrived_fraction * n_rays))

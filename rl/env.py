@@ -82,6 +82,7 @@ class AlignmentTask:
         beta: float = 2.0,
         max_steps: int = 50,
         lost_penalty: float | None = None,
+        start_window: tuple[float, float] | None = None,
     ):
         _check_number("epsilon", epsilon, low=0.0, strict=True)
         _check_number("beta", beta, low=0.0)
@@ -101,6 +102,10 @@ class AlignmentTask:
         self.state_low = np.array([-w / 2, -h / 2, 0.0, 0.0], np.float32)
         self.state_high = np.array([w / 2, h / 2, w, h], np.float32)
         self.n_dofs = len(self.low)
+        if start_window is not None:
+            for value in start_window:
+                _check_number("start_window", value, low=0.0, strict=True)
+        self.start_window = None if start_window is None else np.asarray(start_window, float)
 
     # --- rules ----------------------------------------------------------------------------------
     def reward(self, achieved, desired, lost) -> np.ndarray:
@@ -122,12 +127,15 @@ class AlignmentTask:
 
     # --- sampling -------------------------------------------------------------------------------
     def draw_valid(self, rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """``n`` DOF vectors uniform in the ranges whose beam arrives, and their states."""
+        """``n`` DOF vectors uniform in the ranges whose beam arrives, and their states; with a
+        ``start_window`` (half-widths, mm), only those whose spot centre lies inside it."""
         dofs, states = np.empty((n, self.n_dofs)), np.empty((n, 4))
         filled = 0
         for _ in range(_MAX_DRAWS):
             candidates = rng.uniform(self.low, self.high, (2 * (n - filled), self.n_dofs))
             s, valid = self.measure(candidates)
+            if self.start_window is not None:
+                valid &= (np.abs(s[:, :2]) <= self.start_window).all(1)
             take = np.flatnonzero(valid)[: n - filled]
             dofs[filled : filled + len(take)], states[filled : filled + len(take)] = candidates[take], s[take]
             filled += len(take)
@@ -195,6 +203,10 @@ class BeamlineAlign(gym.Env):
         max_steps: episode length limit. lost_penalty: reward when the beam is lost (default -(w + h)).
         n_rays: rays per trace for the raytrace backend (default: the YAML's).
         device: torch device the backend computes on (default CPU), e.g. "cuda".
+        start_window: half-width and half-height (mm) of the region of the detector where drawn initial
+            and target spots must be centred (default: anywhere the beam arrives); with a backend whose
+            camera is wider than the real one (``Beamline.with_wider_camera``), episodes start and aim
+            on the real sensor but do not end when the spot strays past its edge.
     """
 
     metadata = {"render_modes": []}
@@ -210,11 +222,12 @@ class BeamlineAlign(gym.Env):
         lost_penalty: float | None = None,
         n_rays: int | None = None,
         device: str | None = None,
+        start_window: tuple[float, float] | None = None,
     ):
         if isinstance(backend, str):
             options = {"n_rays": n_rays, "device": device} if backend == "raytrace" else {"device": device}
             backend = make_backend(backend, beamline, surrogate, **options)
-        self.task = AlignmentTask(backend, epsilon, beta, max_steps, lost_penalty)
+        self.task = AlignmentTask(backend, epsilon, beta, max_steps, lost_penalty, start_window)
         self.beamline = backend.beamline
         self.dof_names = self.beamline.dof_names
         self.observation_space, self.action_space = _spaces(self.task)

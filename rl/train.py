@@ -56,6 +56,7 @@ class TrainConfig:
     observe_dofs: bool = False  # give the actor the DOF positions too (the paper's input is [s_t; s_e])
     observe_moves: bool = False  # ... and/or the moves since the episode began (docs/sim2real.md)
     randomize: str | None = None  # a domain-randomisation spec (YAML): every episode another machine
+    camera_scale: float = 1.0  # train with a camera this many times wider and higher (docs/agents.md)
     her_ratio: float = 0.8
     buffer_episodes: int = 20_000
     learning_starts: int = 2_000  # transitions collected before the first update
@@ -82,28 +83,33 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
     beamline_name = Path(config.beamline).stem
     run_dir = Path(config.run_dir or f"runs/{beamline_name}-{config.agent}-{config.seed}")
     saved_config = json.loads((run_dir / "config.json").read_text()) if resume else None
+    backend, trained_on, camera = config.backend, config.beamline, {}
+    if config.camera_scale != 1.0:  # exploration may carry the spot past the sensor's edge
+        trained_on, real, camera = wider_camera(config)  # checked before anything is written
     run_folder.prepare(run_dir, asdict(config), resume, overwrite, saved_config)  # checks first, then writes
     torch.manual_seed(config.seed)
     rng = np.random.default_rng(config.seed)
 
     # --- environments: N copies stepped as one batched backend call -------------------------------
-    backend = config.backend
     if config.randomize:  # every episode a different machine around the beamline file, traced as one batch
         from optics_twin.beamline import load
         from optics_twin.randomize import RandomizationSpec, RandomizedBackend
 
-        backend = RandomizedBackend(load(config.beamline), RandomizationSpec.read(config.randomize), seed=config.seed)
+        spec = RandomizationSpec.read(config.randomize)
+        backend = RandomizedBackend(trained_on if camera else load(config.beamline), spec, seed=config.seed)
     envs = BeamlineAlignVector(
         num_envs=config.num_envs,
-        beamline=config.beamline,
+        beamline=trained_on,
         backend=backend,
         surrogate=config.surrogate,
         epsilon=config.epsilon,
         max_steps=config.max_steps,
         device=config.device,
+        **camera,
     )
     task, beamline = envs.task, envs.beamline
-    if config.randomize:  # evaluate on the machine the randomisation is centred on
+    if config.randomize or camera:  # evaluate on the file's machine, seen through the file's camera
+        beamline = real if camera else beamline
         task = AlignmentTask(make_backend("raytrace", beamline), epsilon=config.epsilon, max_steps=config.max_steps)
     n_dofs = task.n_dofs
     view = PolicyView.of(asdict(config))
@@ -281,6 +287,21 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
     return run_dir
 
 
+def wider_camera(config: TrainConfig) -> tuple:
+    """The beamline to train on with ``config.camera_scale`` (>= 1), the file's own, and the environments'
+    options that keep episodes on the file's sensor: starts and targets centred on it, its beam-lost penalty."""
+    from optics_twin.beamline import load
+
+    if config.camera_scale < 1.0:
+        raise BeamlineError(f"--camera-scale {config.camera_scale}: a training camera can only be wider (>= 1)")
+    if config.backend != "raytrace":
+        raise BeamlineError("--camera-scale needs --backend raytrace (a surrogate has no camera to widen)")
+    real = load(config.beamline)
+    width, height = real.detector.width, real.detector.height
+    options = {"start_window": (width / 2, height / 2), "lost_penalty": -(width + height)}
+    return real.with_wider_camera(config.camera_scale), real, options
+
+
 def plot_learning_curves(
     run_dirs: list[Path], path: Path, title: str | None = None, labels: list[str] | None = None
 ) -> Path:
@@ -359,6 +380,11 @@ OPTIONS = {  # option: (type that checks its range, help with its unit)
     "epsilon": (cli.positive_float, "training success threshold on WMAE, mm"),
     "observe_dofs": (None, "give the actor the motor positions too (the paper's input is [s_t; s_e])"),
     "observe_moves": (None, "give the actor the moves since the episode began (what encoders report)"),
+    "camera_scale": (
+        cli.positive_float,
+        "train with a camera this many times wider and higher (>= 1): exploration that carries the spot past "
+        "the sensor's edge does not end the episode; starts, targets and evaluation stay on the file's camera",
+    ),
     "randomize": (
         cli.existing_file,
         "domain-randomisation spec (YAML; docs/sim2real.md): each episode another machine",

@@ -322,3 +322,22 @@ def test_an_update_given_its_built_inputs_matches_one_that_builds_them():
     torch.manual_seed(0)
     untrained = DDPG("attention", 8, 12, DDPGConfig(hidden=16, goal_error=True)).actor.state_dict()
     assert any(not torch.equal(untrained[k], built[k]) for k in built)  # it did step
+
+
+def test_training_with_a_wider_camera_keeps_the_files_beamline_and_camera(tmp_path, capsys):
+    """With --camera-scale the episodes trace a wider camera; the checkpoint, the evaluation and the
+    beam-lost penalty are the file's own."""
+    from rl import checkpoints
+    from rl.train import main, train
+    from tests.conftest import tiny_train_config
+
+    run_dir = train(tiny_train_config(tmp_path / "run", camera_scale=3.0))
+    saved = checkpoints.load(run_dir / "best.pt")
+    real = optics_twin.load(SYSTEM1)
+    assert real.matches(saved["beamline_sha256"])  # evaluate and transfer see the file's beamline
+    assert saved["config"]["camera_scale"] == 3.0
+    args = ["--beamline", SYSTEM1, "--run-dir", str(tmp_path / "r2"), "--total-steps", "32"]
+    assert main([*args, "--camera-scale", "0.5"]) == 2
+    assert "can only be wider" in capsys.readouterr().err
+    assert main([*args, "--camera-scale", "2", "--backend", "surrogate", "--surrogate", __file__]) == 2
+    assert "needs --backend raytrace" in capsys.readouterr().err

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import optics_twin  # noqa: F401  (registers the environment id)
+import optics_twin  # registers the environment id
 from rl.env import BeamlineAlign, BeamlineAlignVector, wmae
 from tests.conftest import REPO
 
@@ -169,3 +169,36 @@ def test_sync_and_async_vectorisation_work(mode):
     obs, rewards, *_ = vec.step(vec.action_space.sample())
     assert obs["desired_goal"].shape == (2, 4) and np.isfinite(rewards).all()
     vec.close()
+
+
+def test_a_wider_camera_sees_the_spot_the_sensor_loses_and_nothing_else_changes():
+    real = optics_twin.load(SYSTEM1)
+    wide = real.with_wider_camera(3.0)
+    assert (wide.detector.width, wide.detector.height) == (3 * real.detector.width, 3 * real.detector.height)
+    tilt = np.zeros((3, 12))
+    tilt[:, real.dof_names.index("m1.tilt_x")] = [0.05, 0.1, 0.35]  # deg; the spot leaves the sensor near 0.3
+    s_real, v_real = real.state(tilt)
+    s_wide, v_wide = wide.state(tilt)
+    assert v_real.tolist() == [True, True, False] and v_wide.all()
+    assert np.array_equal(s_real[:2], s_wide[:2])  # every ray already on the sensor: the same spot
+    # small tilts deflect linearly (2 theta): the spot past the edge lies where the slope says it should
+    slope = (s_wide[1, :2] - s_wide[0, :2]) / 0.05
+    np.testing.assert_allclose(s_wide[2, :2], s_wide[0, :2] + slope * 0.30, atol=0.02 * np.abs(slope).max())
+    off = np.abs(s_wide[2, :2]) > 0.5 * np.array([real.detector.width, real.detector.height])
+    assert off.any()
+    with pytest.raises(optics_twin.BeamlineError, match="factor >= 1"):
+        real.with_wider_camera(0.5)
+
+
+def test_a_start_window_keeps_starts_and_targets_on_the_sensor():
+    real = optics_twin.load(SYSTEM1)
+    half = np.array([real.detector.width, real.detector.height]) / 2
+    wide = BeamlineAlignVector(num_envs=64, beamline=real.with_wider_camera(3.0))
+    obs, _ = wide.reset(seed=0)
+    assert (np.abs(obs["desired_goal"][:, :2]) > half).any(1).any()  # without it, targets off the sensor
+    kept = BeamlineAlignVector(num_envs=64, beamline=real.with_wider_camera(3.0), start_window=tuple(half))
+    obs, _ = kept.reset(seed=0)
+    for goal in ("achieved_goal", "desired_goal"):
+        assert (np.abs(obs[goal][:, :2]) <= half + 1e-6).all()
+    with pytest.raises(ValueError, match="start_window"):
+        BeamlineAlignVector(num_envs=2, beamline=SYSTEM1, start_window=(0.0, 1.0))
