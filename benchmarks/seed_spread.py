@@ -22,19 +22,24 @@ import torch
 
 from optics_twin import cli
 from optics_twin.backends import make_backend
+from optics_twin.beamline import load
 from optics_twin.schema import BeamlineError
+from rl.aligners import PolicyAligner, SensorGuard, run_aligner
 from rl.aligners.policy import PolicyView
 from rl.baselines import coverage_and_avg_k
 from rl.benchmark import AGENT_LABELS, paper_name, read_paper_figures
 from rl.env import AlignmentTask
-from rl.evaluate import evaluation_pairs, run_episodes
+from rl.evaluate import evaluation_pairs
 
 EPSILONS = (0.1, 0.05)
 
 
-def evaluate(checkpoints: list[str], pair_seeds: list[int], pairs: int, max_steps: int) -> tuple[list[dict], str]:
+def evaluate(
+    checkpoints: list[str], pair_seeds: list[int], pairs: int, max_steps: int, guard: str | None = None
+) -> tuple[list[dict], str]:
     """One row per checkpoint and pair seed (coverage and avg(k) at each epsilon, and beam lost), and the
-    beamline's name."""
+    beamline's name; with ``guard`` (a beamline YAML), every policy's moves pass a sensor guard with that
+    model (rl.aligners.guard), as ``rl.transfer matrix --guard`` does."""
     from rl.checkpoints import load_agent
 
     loaded = [load_agent(path) for path in checkpoints]
@@ -43,12 +48,16 @@ def evaluate(checkpoints: list[str], pair_seeds: list[int], pairs: int, max_step
         raise BeamlineError(f"{checkpoints}: the checkpoints were trained on different beamlines")
     config = loaded[0][1]["config"]
     task = AlignmentTask(make_backend(config["backend"], config["beamline"], config.get("surrogate")))
+    guard_model = load(guard) if guard else None
     rows = []
     for seed in pair_seeds:
         episodes = evaluation_pairs(task, pairs, seed)
         for path, (agent, saved) in zip(checkpoints, loaded, strict=True):
+            aligner = PolicyAligner(agent, PolicyView.of(saved["config"]))
+            if guard_model is not None:
+                aligner = SensorGuard(aligner, guard_model)
             with torch.no_grad():
-                result = run_episodes(agent, task, episodes, max_steps, 0.0, PolicyView.of(saved["config"]))
+                result = run_aligner(aligner, task, episodes, max_steps, 0.0)
             row = {"checkpoint": path, "kind": saved["agent_kind"], "pair_seed": seed}
             for eps in EPSILONS:  # one run without an early stop scores both: an episode ends at its first hit
                 coverage, avg_k, _ = coverage_and_avg_k(result.history, eps, max_steps)
@@ -99,6 +108,9 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--pairs", type=cli.positive_int, default=500, help="(initial, target) pairs per pair seed")
     parser.add_argument("--pair-seeds", type=cli.seed, nargs="+", default=[0, 1], help="seeds of the pairs")
     parser.add_argument("--max-steps", type=cli.positive_int, default=10, help="steps allowed per episode")
+    parser.add_argument(
+        "--guard", type=cli.existing_file, help="beamline YAML: pass every move through a sensor guard with this model"
+    )
     parser.add_argument("--paper-figures", default="results/paper_table1.csv", help="the paper's Table 1 (CSV)")
     return parser
 
@@ -106,11 +118,12 @@ def build_parser() -> cli.Parser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        rows, system = evaluate(args.checkpoints, args.pair_seeds, args.pairs, args.max_steps)
+        rows, system = evaluate(args.checkpoints, args.pair_seeds, args.pairs, args.max_steps, args.guard)
     except BeamlineError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    print(f"{args.pairs} pairs per pair seed, max(k) {args.max_steps}; {system}")
+    guarded = f", behind a sensor guard with {args.guard} as its model" if args.guard else ""
+    print(f"{args.pairs} pairs per pair seed, max(k) {args.max_steps}; {system}{guarded}")
     print(markdown(rows, read_paper_figures(Path(args.paper_figures), system), args.max_steps))
     return 0
 

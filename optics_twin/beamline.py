@@ -238,15 +238,15 @@ class Beamline:
         return [m.name for m in self.mirrors] + [self.detector.name]
 
     def with_wider_camera(self, factor: float) -> Beamline:
-        """The same beamline with a camera ``factor`` (>= 1) times as wide and as high (pixel counts too,
-        so the pitch is kept): a sensor that sees further, nothing else changed. For training, where
-        exploration that carries the spot past the real sensor's edge need not end an episode."""
+        """The same beamline with a camera ``factor`` (>= 1) times as wide and as high: a sensor that
+        sees further, nothing else changed (its pixel grid is dropped: states come from the rays, and
+        images are the real camera's). For training, where exploration that carries the spot past the
+        real sensor's edge need not end an episode, and for models whose predictions must exist there."""
         if not factor >= 1.0:
             raise BeamlineError(f"{self.path}: a wider camera needs a factor >= 1, got {factor!r}")
         detector = self.spec.detector
-        pixels = None if detector.pixels is None else tuple(round(n * factor) for n in detector.pixels)
         wider = detector.model_copy(
-            update={"width": detector.width * factor, "height": detector.height * factor, "pixels": pixels}
+            update={"width": detector.width * factor, "height": detector.height * factor, "pixels": None}
         )
         return Beamline(self.spec.model_copy(update={"detector": wider}), f"{self.path} (camera x{factor:g})")
 

@@ -40,3 +40,22 @@ def test_the_table_and_a_mixed_set_of_beamlines(capsys):
     assert "mean ± sample std" not in capsys.readouterr().out
     assert main([system1, str(AGENTS / "system2-attention-42.pt"), "--pairs", "4"]) == 2
     assert "different beamlines" in capsys.readouterr().err
+
+
+def test_the_guard_vets_every_policy_move(capsys, tmp_path):
+    import yaml
+
+    from benchmarks.seed_spread import evaluate
+
+    path = str(AGENTS / "system1-attention-42.pt")
+    beamline = yaml.safe_load((REPO / "beamlines" / "system1.yaml").read_text())
+    beamline["detector"].update(width=0.5, height=0.5)  # a guard that believes the sensor is 0.5 mm wide
+    narrow = tmp_path / "narrow_camera.yaml"
+    narrow.write_text(yaml.safe_dump(beamline))
+    alone, _ = evaluate([path], [0], pairs=40, max_steps=10)
+    same, _ = evaluate([path], [0], pairs=40, max_steps=10, guard=str(REPO / "beamlines" / "system1.yaml"))
+    held, _ = evaluate([path], [0], pairs=40, max_steps=10, guard=str(narrow))
+    assert alone[0]["coverage_0.1"] > 0.8 and same[0]["coverage_0.1"] >= alone[0]["coverage_0.1"] - 0.05
+    assert held[0]["coverage_0.1"] < 0.5 * alone[0]["coverage_0.1"]  # it holds back moves off its small sensor
+    assert main([path, "--pairs", "4", "--pair-seeds", "0", "--guard", str(narrow)]) == 0
+    assert f"behind a sensor guard with {narrow} as its model" in capsys.readouterr().out

@@ -54,9 +54,7 @@ MIN_RADIUS = 1 / 16  # the trust region never shrinks below this fraction of a s
 def unbounded_sensor(model: Beamline) -> Beamline:
     """The model with a sensor large enough that no spot walks off it: its state and gradients stay
     defined where the real camera's edge (or a machine that differs from the model) would cut them."""
-    detector = model.spec.detector.model_copy(update={"width": 1e4, "height": 1e4})
-    spec = model.spec.model_copy(update={"detector": detector})
-    return Beamline(spec, model.path)
+    return model.with_wider_camera(1e4 / min(model.detector.width, model.detector.height))
 
 
 def model_jacobian(model: Beamline, dofs: np.ndarray, n_rays: int | None = None):
