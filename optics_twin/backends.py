@@ -52,6 +52,33 @@ class RaytraceBackend:
             )
 
 
+class PastTheEdgeBackend:
+    """The real camera's reading wherever it sees the spot, and past its edge a wider camera's.
+
+    ``real`` and ``wide`` are backends of one beamline whose cameras differ only in size
+    (:meth:`~optics_twin.Beamline.with_wider_camera`). Through it a move that carries the spot off the
+    sensor does not lose the beam, while a spot the sensor's edge cuts still reads as the real camera
+    reads it. For training (``rl.train --camera-scale``); randomised backends built alike (same spec and
+    seed) stay in step, since both are asked for every episode's new machines.
+    """
+
+    def __init__(self, real: Backend, wide: Backend):
+        self.real, self.wide = real, wide
+        self.beamline = wide.beamline  # its bounds: readings past the real sensor's edge are not clipped
+        self.name = real.name
+
+    def new_episodes(self, rows: np.ndarray, n_total: int) -> None:
+        for backend in (self.real, self.wide):
+            if hasattr(backend, "new_episodes"):
+                backend.new_episodes(rows, n_total)
+
+    def state(self, dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        real, on_sensor = (np.asarray(x) for x in self.real.state(dofs))
+        wide, arrived = (np.asarray(x) for x in self.wide.state(dofs))
+        on_sensor = on_sensor.astype(bool)
+        return np.where(on_sensor[:, None], real, wide), on_sensor | arrived.astype(bool)
+
+
 class SurrogateBackend:
     """A saved surrogate as a backend; refuses a checkpoint made for another beamline file.
 

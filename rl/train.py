@@ -91,12 +91,8 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
     rng = np.random.default_rng(config.seed)
 
     # --- environments: N copies stepped as one batched backend call -------------------------------
-    if config.randomize:  # every episode a different machine around the beamline file, traced as one batch
-        from optics_twin.beamline import load
-        from optics_twin.randomize import RandomizationSpec, RandomizedBackend
-
-        spec = RandomizationSpec.read(config.randomize)
-        backend = RandomizedBackend(trained_on if camera else load(config.beamline), spec, seed=config.seed)
+    if config.randomize or camera:
+        backend = training_backend(config, real if camera else None, trained_on if camera else None)
     envs = BeamlineAlignVector(
         num_envs=config.num_envs,
         beamline=trained_on,
@@ -285,6 +281,26 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
     log.close()
     plot_learning_curve(run_dir)
     return run_dir
+
+
+def training_backend(config: TrainConfig, real=None, wide=None):
+    """The backend the episodes are traced with when it is not plain ``--backend``: with
+    ``--randomize`` every episode a different machine around the beamline file (traced as one batch);
+    with ``--camera-scale`` (``real`` and ``wide`` given) the file's camera where it sees the spot and
+    the wider one past its edge."""
+    from optics_twin.backends import PastTheEdgeBackend, RaytraceBackend
+    from optics_twin.beamline import load
+
+    def machines(beamline):
+        if not config.randomize:
+            return RaytraceBackend(beamline, device=config.device)
+        from optics_twin.randomize import RandomizationSpec, RandomizedBackend
+
+        return RandomizedBackend(beamline, RandomizationSpec.read(config.randomize), seed=config.seed)
+
+    if wide is None:
+        return machines(load(config.beamline))
+    return PastTheEdgeBackend(machines(real), machines(wide))
 
 
 def wider_camera(config: TrainConfig) -> tuple:
