@@ -374,6 +374,8 @@ def _run_label(config: dict) -> str:
         parts.append(f"DR {Path(config['randomize']).stem}")
     if config["ddpg"].get("goal_error"):
         parts.append("goal error")
+    if config.get("camera_scale", 1.0) != 1.0:
+        parts.append(f"camera x{config['camera_scale']:g}")
     return ", ".join(parts)
 
 
