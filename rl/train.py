@@ -25,6 +25,7 @@ import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import torch
@@ -32,6 +33,7 @@ from tqdm import tqdm
 
 from optics_twin import cli
 from optics_twin.backends import make_backend
+from optics_twin.beamline import Beamline
 from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.schema import BeamlineError
 from rl import checkpoints, run_folder
@@ -83,29 +85,27 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
     beamline_name = Path(config.beamline).stem
     run_dir = Path(config.run_dir or f"runs/{beamline_name}-{config.agent}-{config.seed}")
     saved_config = json.loads((run_dir / "config.json").read_text()) if resume else None
-    backend, trained_on, camera = config.backend, config.beamline, {}
-    if config.camera_scale != 1.0:  # exploration may carry the spot past the sensor's edge
-        trained_on, real, camera = wider_camera(config)  # checked before anything is written
+    # exploration may carry the spot past the sensor's edge; checked before anything is written
+    camera = wider_camera(config) if config.camera_scale != 1.0 else None
     run_folder.prepare(run_dir, asdict(config), resume, overwrite, saved_config)  # checks first, then writes
     torch.manual_seed(config.seed)
     rng = np.random.default_rng(config.seed)
 
     # --- environments: N copies stepped as one batched backend call -------------------------------
-    if config.randomize or camera:
-        backend = training_backend(config, real if camera else None, trained_on if camera else None)
+    backend = training_backend(config, camera) if config.randomize or camera else config.backend
     envs = BeamlineAlignVector(
         num_envs=config.num_envs,
-        beamline=trained_on,
+        beamline=config.beamline,
         backend=backend,
         surrogate=config.surrogate,
         epsilon=config.epsilon,
         max_steps=config.max_steps,
         device=config.device,
-        **camera,
+        **(camera.options if camera else {}),
     )
     task, beamline = envs.task, envs.beamline
     if config.randomize or camera:  # evaluate on the file's machine, seen through the file's camera
-        beamline = real if camera else beamline
+        beamline = camera.real if camera else beamline
         task = AlignmentTask(make_backend("raytrace", beamline), epsilon=config.epsilon, max_steps=config.max_steps)
     n_dofs = task.n_dofs
     view = PolicyView.of(asdict(config))
@@ -283,11 +283,11 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
     return run_dir
 
 
-def training_backend(config: TrainConfig, real=None, wide=None):
+def training_backend(config: TrainConfig, camera: TrainingCamera | None = None):
     """The backend the episodes are traced with when it is not plain ``--backend``: with
     ``--randomize`` every episode a different machine around the beamline file (traced as one batch);
-    with ``--camera-scale`` (``real`` and ``wide`` given) the file's camera where it sees the spot and
-    the wider one past its edge."""
+    with a ``camera`` (``--camera-scale``) the file's camera where it sees the spot and the wider one
+    past its edge."""
     from optics_twin.backends import PastTheEdgeBackend, RaytraceBackend
     from optics_twin.beamline import load
 
@@ -298,14 +298,22 @@ def training_backend(config: TrainConfig, real=None, wide=None):
 
         return RandomizedBackend(beamline, RandomizationSpec.read(config.randomize), seed=config.seed)
 
-    if wide is None:
+    if camera is None:
         return machines(load(config.beamline))
-    return PastTheEdgeBackend(machines(real), machines(wide))
+    return PastTheEdgeBackend(machines(camera.real), machines(camera.wide))
 
 
-def wider_camera(config: TrainConfig) -> tuple:
-    """The beamline to train on with ``config.camera_scale`` (>= 1), the file's own, and the environments'
-    options that keep episodes on the file's sensor: starts and targets centred on it, its beam-lost penalty."""
+class TrainingCamera(NamedTuple):
+    """The file's beamline, the same with ``--camera-scale``'s wider camera, and the environments' options
+    that keep episodes on the file's sensor: starts and targets centred on it, its beam-lost penalty."""
+
+    real: Beamline
+    wide: Beamline
+    options: dict
+
+
+def wider_camera(config: TrainConfig) -> TrainingCamera:
+    """:class:`TrainingCamera` for ``config.camera_scale`` (>= 1, raytrace backend only)."""
     from optics_twin.beamline import load
 
     if config.camera_scale < 1.0:
@@ -315,7 +323,7 @@ def wider_camera(config: TrainConfig) -> tuple:
     real = load(config.beamline)
     width, height = real.detector.width, real.detector.height
     options = {"start_window": (width / 2, height / 2), "lost_penalty": -(width + height)}
-    return real.with_wider_camera(config.camera_scale), real, options
+    return TrainingCamera(real, real.with_wider_camera(config.camera_scale), options)
 
 
 def plot_learning_curves(
