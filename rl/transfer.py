@@ -20,9 +20,11 @@ drawing calibrated on the calibration part only. ``prepare`` writes both
 twin, the calibrated twin, the machine stand-in) on the same seeded (initial, target) pairs per
 column, and reports per cell: coverage and avg(k) at epsilon 0.05 and 0.1 within max(k) 10 and 50
 (the paper's first-hit metric), coverage when the spot must also *stay* within epsilon for three
-consecutive readings, and the fraction of episodes that lost the beam. Markdown, CSV and a plot go to
-``results/transfer/<system>/`` (or ``--out``). ``--guard BEAMLINE`` adds, for every agent, a row of the
-same agent behind a sensor guard with that beamline as its model (:class:`rl.aligners.SensorGuard`).
+consecutive readings, and the fraction of episodes that lost the beam (in all ``max(k)`` steps, and before
+the first hit at epsilon 0.05, as an operator who stops there would see it, also per step taken). Markdown,
+CSV and a plot go to ``results/transfer/<system>/`` (or ``--out``). ``--guard BEAMLINE`` adds, for every
+agent, a row of the same agent behind a sensor guard with that beamline as its model
+(:class:`rl.aligners.SensorGuard`).
 
 ``machine-twin`` makes a second, traced machine stand-in, ``beamlines/<system>_machine_twin.yaml``: the
 drawing calibrated on the machine part (a seeded tenth of it held out to score it). On system2 the MLP
@@ -292,7 +294,22 @@ def cell_metrics(history: np.ndarray, lost: np.ndarray) -> dict:
             out[f"coverage_eps{eps}_k{k}"] = float(hit.mean())
             out[f"avg_k_eps{eps}_k{k}"] = float(first.mean())
             out[f"held_eps{eps}_k{k}"] = float(held.mean())
+            out |= _loss_before_stop(history[:, : k + 1], lost, hit, first, eps, k)
     return out
+
+
+def _loss_before_stop(history: np.ndarray, lost: np.ndarray, hit, first, eps: float, k: int) -> dict:
+    """Beam loss of an operator who stops at the first reading within ``eps`` (mm) or after ``k`` steps:
+    the fraction of episodes that lost the beam before stopping, and of the steps taken that lost it.
+    (The matrix's episodes run on after a hit; a loss after it is one such an operator never sees.)"""
+    gone = ~np.isfinite(history)  # a lost beam reads inf from the step that lost it on
+    lost_at = np.where(gone.any(1), gone.argmax(1), k + 1)
+    before = lost & (lost_at <= k) & ~(hit & (first < lost_at))
+    steps = np.where(before, lost_at, first)  # an episode that never hit ran all k steps (first == k)
+    return {
+        f"lost_before_eps{eps}_k{k}": float(before.mean()),
+        f"lost_per_step_eps{eps}_k{k}": float(before.sum() / max(1, steps.sum())),
+    }
 
 
 def evaluate_agent(checkpoint: str, column: Column, pairs, max_k: int, guard: Beamline | None = None) -> dict:
@@ -334,7 +351,8 @@ def markdown(rows: list[dict], system: str, pairs: int, seeds: list[int]) -> str
         f"at epsilon 0.05 and 0.1 within max(k) {first} (the paper's first-hit metric)"
         + "".join(f", then within {k}" for k in more)
         + f", then 'held' (within epsilon for {HOLD} consecutive readings, max(k) {first}) and the beam-lost "
-        "fraction.",
+        f"fraction in all {max([first, *more])} steps (in brackets: the episodes that lost it before their first "
+        f"reading within epsilon 0.05 in max(k) {first}, where an operator would stop, and that per step taken).",
         "",
     ]
     environments = list(dict.fromkeys(r["environment"] for r in rows))
@@ -351,6 +369,12 @@ def markdown(rows: list[dict], system: str, pairs: int, seeds: list[int]) -> str
                 )
                 + f"held: {r[f'held_eps0.05_k{first}']:.3f}, {r[f'held_eps0.1_k{first}']:.3f}; "
                 f"lost {100 * r['beam_lost']:.1f} %"
+                + (
+                    f" (before a hit at eps 0.05: {100 * r[f'lost_before_eps0.05_k{first}']:.1f} %, "
+                    f"{100 * r[f'lost_per_step_eps0.05_k{first}']:.2f} % of steps)"
+                    if f"lost_before_eps0.05_k{first}" in r
+                    else ""
+                )
             )
         lines.append(f"| {agent} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

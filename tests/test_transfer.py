@@ -42,6 +42,27 @@ def test_first_hit_held_and_the_step_budget_are_counted_as_defined():
     assert "coverage_eps0.05_k50" not in out  # 10-step episodes say nothing of a 50-step budget
 
 
+def test_beam_loss_counts_only_what_an_operator_stopping_at_the_first_hit_would_see():
+    inf = np.inf
+    history = np.array(
+        [
+            [0.5, 0.04, 0.2, inf, inf],  # hits at k = 1, loses the beam after: the operator had stopped
+            [0.5, 0.3, inf, inf, inf],  # loses it at k = 2, before any hit
+            [0.5, 0.5, 0.5, 0.5, 0.5],  # never hits, keeps the beam: all 4 steps taken
+            [0.03, inf, inf, inf, inf],  # within epsilon at the start: no step taken, loss unseen
+        ]
+    )
+    out = cell_metrics(history, np.array([True, True, False, True]))
+    assert out["beam_lost"] == pytest.approx(3 / 4)
+    assert out["lost_before_eps0.05_k4"] == pytest.approx(1 / 4)
+    assert out["lost_per_step_eps0.05_k4"] == pytest.approx(1 / (1 + 2 + 4 + 0))
+    # the last episode starting off target: its loss at k = 1 comes before any hit and counts
+    history[3, 0] = 0.5
+    out = cell_metrics(history, np.array([True, True, False, True]))
+    assert out["lost_before_eps0.05_k4"] == pytest.approx(2 / 4)
+    assert out["lost_per_step_eps0.05_k4"] == pytest.approx(2 / (1 + 2 + 4 + 1))
+
+
 def test_the_machine_camera_sees_no_spot_off_its_sensor():
     beamline = load(REPO / "beamlines" / "system1.yaml")
     plain = SurrogateBackend(beamline, REPO / "checkpoints" / "surrogates" / "system1_machine.pt")
