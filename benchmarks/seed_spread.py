@@ -24,7 +24,8 @@ from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.beamline import load
 from optics_twin.schema import BeamlineError
-from rl.aligners import PolicyAligner, SensorGuard, run_aligner
+from rl.aligners import PolicyAligner, run_aligner
+from rl.aligners.guard import guarded
 from rl.aligners.policy import PolicyView
 from rl.baselines import coverage_and_avg_k
 from rl.benchmark import AGENT_LABELS, paper_name, read_paper_figures
@@ -35,11 +36,17 @@ EPSILONS = (0.1, 0.05)
 
 
 def evaluate(
-    checkpoints: list[str], pair_seeds: list[int], pairs: int, max_steps: int, guard: str | None = None
+    checkpoints: list[str],
+    pair_seeds: list[int],
+    pairs: int,
+    max_steps: int,
+    guard: str | None = None,
+    fallback: bool = False,
 ) -> tuple[list[dict], str]:
     """One row per checkpoint and pair seed (coverage and avg(k) at each epsilon, and beam lost), and the
     beamline's name; with ``guard`` (a beamline YAML), every policy's moves pass a sensor guard with that
-    model (rl.aligners.guard), as ``rl.transfer matrix --guard`` does."""
+    model (rl.aligners.guard), as ``rl.transfer matrix --guard`` does; ``fallback``: one that falls back on
+    the model-based aligner where it would hold the policy still."""
     from rl.checkpoints import load_agent
 
     loaded = [load_agent(path) for path in checkpoints]
@@ -55,7 +62,7 @@ def evaluate(
         for path, (agent, saved) in zip(checkpoints, loaded, strict=True):
             aligner = PolicyAligner(agent, PolicyView.of(saved["config"]))
             if guard_model is not None:
-                aligner = SensorGuard(aligner, guard_model)
+                aligner = guarded(aligner, guard_model, fallback=fallback)
             with torch.no_grad():
                 result = run_aligner(aligner, task, episodes, max_steps, 0.0)
             row = {"checkpoint": path, "kind": saved["agent_kind"], "pair_seed": seed}
@@ -111,6 +118,11 @@ def build_parser() -> cli.Parser:
     parser.add_argument(
         "--guard", type=cli.existing_file, help="beamline YAML: pass every move through a sensor guard with this model"
     )
+    parser.add_argument(
+        "--guard-fallback",
+        action="store_true",
+        help="with --guard: where the guard would hold the policy still, take the model-based aligner's move",
+    )
     parser.add_argument("--paper-figures", default="results/paper_table1.csv", help="the paper's Table 1 (CSV)")
     return parser
 
@@ -118,12 +130,17 @@ def build_parser() -> cli.Parser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        rows, system = evaluate(args.checkpoints, args.pair_seeds, args.pairs, args.max_steps, args.guard)
+        if args.guard_fallback and not args.guard:
+            raise BeamlineError("--guard-fallback needs --guard MODEL")
+        rows, system = evaluate(
+            args.checkpoints, args.pair_seeds, args.pairs, args.max_steps, args.guard, args.guard_fallback
+        )
     except BeamlineError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    guarded = f", behind a sensor guard with {args.guard} as its model" if args.guard else ""
-    print(f"{args.pairs} pairs per pair seed, max(k) {args.max_steps}; {system}{guarded}")
+    behind = f", behind a sensor guard with {args.guard} as its model" if args.guard else ""
+    behind += " (falling back on the model-based aligner where it would hold still)" if args.guard_fallback else ""
+    print(f"{args.pairs} pairs per pair seed, max(k) {args.max_steps}; {system}{behind}")
     print(markdown(rows, read_paper_figures(Path(args.paper_figures), system), args.max_steps))
     return 0
 

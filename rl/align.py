@@ -29,7 +29,7 @@ from optics_twin.backends import make_backend
 from optics_twin.beamline import load
 from optics_twin.schema import BeamlineError
 from rl.aligners import JacobianAligner, ModelAligner, PolicyAligner, run_aligner
-from rl.aligners.guard import DEFAULT_MARGIN, SensorGuard
+from rl.aligners.guard import DEFAULT_MARGIN, guarded
 from rl.aligners.policy import PolicyView
 from rl.env import AlignmentTask
 
@@ -71,6 +71,11 @@ def build_parser() -> cli.Parser:
     )
     parser.add_argument(
         "--guard-margin", type=cli.nonnegative_float, default=DEFAULT_MARGIN, help="mm kept inside the edge"
+    )
+    parser.add_argument(
+        "--guard-fallback",
+        action="store_true",
+        help="with --guard: where the guard would hold the aligner still, take the model-based aligner's move",
     )
     parser.add_argument(
         "--allow-other-beamline",
@@ -115,8 +120,10 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as error:
             raise BeamlineError(str(error)) from None
         aligner = make_aligner(args.method, model, args.agent, backend.beamline, args.allow_other_beamline)
+        if args.guard_fallback and not args.guard:
+            raise BeamlineError("--guard-fallback needs --guard")
         if args.guard:
-            aligner = SensorGuard(aligner, model, margin=args.guard_margin)
+            aligner = guarded(aligner, model, args.guard_margin, args.guard_fallback)
         result = run_aligner(aligner, task, pairs, args.max_steps, args.epsilon)
     except BeamlineError as error:
         print(f"error: {error}", file=sys.stderr)

@@ -24,7 +24,8 @@ consecutive readings, and the fraction of episodes that lost the beam (in all ``
 the first hit at epsilon 0.05, as an operator who stops there would see it, also per step taken). Markdown,
 CSV and a plot go to ``results/transfer/<system>/`` (or ``--out``). ``--guard BEAMLINE`` adds, for every
 agent, a row of the same agent behind a sensor guard with that beamline as its model
-(:class:`rl.aligners.SensorGuard`).
+(:class:`rl.aligners.SensorGuard`); with ``--guard-fallback`` the guard, where it would hold the agent still,
+takes the model-based aligner's move on the same model instead (rows 'LABEL + guard + model fallback').
 
 ``machine-twin`` makes a second, traced machine stand-in, ``beamlines/<system>_machine_twin.yaml``: the
 drawing calibrated on the machine part (a seeded tenth of it held out to score it). On system2 the MLP
@@ -56,7 +57,7 @@ from optics_twin.beamline import Beamline, load
 from optics_twin.reference import Dataset, read_dataset
 from optics_twin.schema import BeamlineError
 from rl.aligners.base import run_aligner
-from rl.aligners.guard import SensorGuard
+from rl.aligners.guard import guarded
 from rl.aligners.policy import PolicyAligner, PolicyView
 from rl.checkpoints import load_agent
 from rl.env import AlignmentTask
@@ -312,14 +313,17 @@ def _loss_before_stop(history: np.ndarray, lost: np.ndarray, hit, first, eps: fl
     }
 
 
-def evaluate_agent(checkpoint: str, column: Column, pairs, max_k: int, guard: Beamline | None = None) -> dict:
-    """The agent's cell; with ``guard``, its moves pass a sensor guard with that model (rl.aligners.guard)."""
+def evaluate_agent(
+    checkpoint: str, column: Column, pairs, max_k: int, guard: Beamline | None = None, fallback: bool = False
+) -> dict:
+    """The agent's cell; with ``guard``, its moves pass a sensor guard with that model (rl.aligners.guard),
+    with ``fallback`` one that falls back on the model-based aligner where it would hold the agent still."""
     agent, saved = load_agent(checkpoint)
     if saved["dof_names"] != column.task.backend.beamline.dof_names:
         raise BeamlineError(f"{checkpoint}: its DOFs are not {column.name}'s")
     aligner = PolicyAligner(agent, PolicyView.of(saved["config"]))
     if guard is not None:
-        aligner = SensorGuard(aligner, guard)
+        aligner = guarded(aligner, guard, fallback=fallback)
     with torch.no_grad():
         result = run_aligner(aligner, column.task, pairs, max_k, 1e-12)
     return cell_metrics(result.history, result.lost)
@@ -434,6 +438,11 @@ def build_parser() -> cli.Parser:
         help="also evaluate every agent behind a sensor guard with this beamline as its model (rows 'LABEL + guard')",
     )
     parser.add_argument(
+        "--guard-fallback",
+        action="store_true",
+        help="the guard rows fall back on the model-based aligner where the guard would hold the agent still",
+    )
+    parser.add_argument(
         "--machine",
         choices=["mlp", "twin"],
         default="mlp",
@@ -513,7 +522,10 @@ def main(argv: list[str] | None = None) -> int:
             raise BeamlineError(f"--models: no such beamline among {list(models.values())}")
         if args.guard and not Path(args.guard).is_file():
             raise BeamlineError(f"--guard {args.guard}: no such beamline file")
+        if args.guard_fallback and not args.guard:
+            raise BeamlineError("--guard-fallback needs --guard BEAMLINE")
         guard = load(args.guard) if args.guard else None
+        guard_label = " + guard + model fallback" if args.guard_fallback else " + guard"
         pairs_n = 8 if args.quick else args.pairs
         rows = []
         for column in columns(paths, args.max_k, args.machine):
@@ -523,8 +535,9 @@ def main(argv: list[str] | None = None) -> int:
                     metrics = evaluate_agent(checkpoint, column, pairs, args.max_k)
                     rows.append({"agent": label, "environment": column.name, "seed": seed, **metrics})
                     if guard is not None:
-                        metrics = evaluate_agent(checkpoint, column, pairs, args.max_k, guard)
-                        rows.append({"agent": f"{label} + guard", "environment": column.name, "seed": seed, **metrics})
+                        metrics = evaluate_agent(checkpoint, column, pairs, args.max_k, guard, args.guard_fallback)
+                        row = {"agent": label + guard_label, "environment": column.name, "seed": seed}
+                        rows.append(row | metrics)
                 for label, model in models.items():
                     metrics = evaluate_model(model, column, pairs, args.max_k)
                     rows.append({"agent": label, "environment": column.name, "seed": seed, **metrics})

@@ -3,6 +3,7 @@ it, on a machine whose readout differs from the guard's model, and a move well i
 
 import numpy as np
 import pytest
+import torch
 
 import optics_twin
 from optics_twin.backends import RaytraceBackend
@@ -90,6 +91,48 @@ def test_on_a_camera_that_cuts_the_spot_at_its_edge_the_guard_still_stops_in_tim
     assert unbounded_sensor(model).state(guarded.dofs[0])[0][:, 0].max() <= start_centre + 1e-9  # no further out
 
 
+def test_a_policy_held_at_the_edge_is_stuck_there_and_a_model_fallback_aligns_it():
+    """A deterministic policy that the guard holds still proposes the same move again: it never gets
+    anywhere. With a fallback the held rows take the model-based aligner's move, vetted alike."""
+    from rl.aligners.model_based import ModelAligner
+
+    model = optics_twin.load(SYSTEM1)
+    n = model.dof_names.index
+    camera = AlignmentTask(RaytraceBackend(model), max_steps=12)
+    push, dofs = np.zeros(12), np.zeros((1, 12))
+    push[n("m2.z")] = -0.02  # 0.02 mm a step in +cx: outwards
+    dofs[0, n("m1.tilt_y")], dofs[0, n("m2.tilt_y")], dofs[0, n("m2.z")] = 0.4, -0.4, -0.425  # on the edge
+    states, _ = camera.measure(dofs)
+    targets, _ = camera.measure(np.zeros((1, 12)))  # the nominal spot, 2.5 mm further in
+    pairs = (dofs, states, targets)
+    held = SensorGuard(Push(push), model)
+    stuck = run_aligner(held, camera, pairs, 12, 0.05)
+    assert not stuck.success[0] and not stuck.lost[0]
+    assert np.allclose(stuck.dofs[0], dofs[0])  # held still at every step
+    rescued = SensorGuard(Push(push), model, fallback=ModelAligner(model))
+    with torch.no_grad():  # as evaluations run: the fallback's model still has its gradients
+        aligned = run_aligner(rescued, camera, pairs, 12, 0.05)
+    assert aligned.success[0] and not aligned.lost[0]
+    assert rescued.fallback_moves >= 1 and "falling back on" in rescued.name
+
+
+def test_a_spot_beyond_the_limit_may_move_inwards():
+    model = optics_twin.load(SYSTEM1)
+    n = model.dof_names.index
+    task = AlignmentTask(RaytraceBackend(model), max_steps=3)
+    dofs = np.zeros((1, 12))
+    dofs[0, n("m1.tilt_y")], dofs[0, n("m2.tilt_y")], dofs[0, n("m2.z")] = 0.4, -0.4, -0.425  # on the edge
+    states, _ = task.measure(dofs)
+    inwards = np.zeros(12)
+    inwards[n("m2.z")] = 0.01  # 0.01 mm in -cx: still beyond the limit after the move, but further in
+    guard = SensorGuard(Push(inwards), model)
+    guard.reset(task, dofs, states, np.zeros((1, 4)))
+    assert np.array_equal(guard.propose(np.array([True])), inwards[None])
+    guard = SensorGuard(Push(-inwards), model)
+    guard.reset(task, dofs, states, np.zeros((1, 4)))
+    assert not guard.propose(np.array([True])).any()  # outwards: held still
+
+
 def test_moves_well_inside_the_sensor_pass_unchanged():
     model = optics_twin.load(SYSTEM1)
     task = AlignmentTask(RaytraceBackend(model), max_steps=3)
@@ -118,6 +161,11 @@ def test_align_cli_guards_an_agent(capsys, monkeypatch):
     code = main([*args, "--max-steps", "3", "--guard", "--json"])
     report = json.loads(capsys.readouterr().out)
     assert code in (0, 1) and report["method"] == "agent attention + sensor guard" and not report["beam_lost"]
+    code = main([*args, "--max-steps", "3", "--guard", "--guard-fallback", "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert code in (0, 1) and "falling back on model" in report["method"] and not report["beam_lost"]
+    assert main([*args, "--max-steps", "3", "--guard-fallback"]) == 2
+    assert "--guard-fallback needs --guard" in capsys.readouterr().err
 
 
 def test_align_runs_a_twin_trained_agent_on_another_machine_only_when_asked(capsys, monkeypatch):

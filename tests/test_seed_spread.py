@@ -59,3 +59,7 @@ def test_the_guard_vets_every_policy_move(capsys, tmp_path):
     assert held[0]["coverage_0.1"] < 0.5 * alone[0]["coverage_0.1"]  # it holds back moves off its small sensor
     assert main([path, "--pairs", "4", "--pair-seeds", "0", "--guard", str(narrow)]) == 0
     assert f"behind a sensor guard with {narrow} as its model" in capsys.readouterr().out
+    assert main([path, "--pairs", "4", "--pair-seeds", "0", "--guard", str(narrow), "--guard-fallback"]) == 0
+    assert "falling back on the model-based aligner" in capsys.readouterr().out
+    assert main([path, "--pairs", "4", "--guard-fallback"]) == 2
+    assert "--guard-fallback needs --guard" in capsys.readouterr().err

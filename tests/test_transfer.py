@@ -94,6 +94,7 @@ def test_the_matrix_runs_on_quick_settings_and_writes_its_table(tmp_path, monkey
             "model=beamlines/system1_calibrated_300.yaml",
             "--guard",
             "beamlines/system1_calibrated_300.yaml",
+            "--guard-fallback",
             "--out",
             str(out),
         ]
@@ -105,7 +106,7 @@ def test_the_matrix_runs_on_quick_settings_and_writes_its_table(tmp_path, monkey
         "calibrated twin",
         "machine stand-in",
         "| nominal |",
-        "| nominal + guard |",
+        "| nominal + guard + model fallback |",
         "| model |",
     ):
         assert name in table
@@ -120,6 +121,8 @@ def test_a_missing_checkpoint_is_a_named_error(tmp_path, monkeypatch, capsys):
     assert "nope.pt" in capsys.readouterr().err
     assert main(["matrix", "--quick", "--guard", "nope.yaml", "--out", str(tmp_path / "m")]) == 2
     assert "--guard nope.yaml" in capsys.readouterr().err
+    assert main(["matrix", "--quick", "--guard-fallback", "--out", str(tmp_path / "m")]) == 2
+    assert "--guard-fallback needs --guard" in capsys.readouterr().err
 
 
 @pytest.mark.skipif(not (REPO / REFERENCE / "system1_zemax.npz").is_file(), reason="../shared/reference is absent")

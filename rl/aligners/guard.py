@@ -11,7 +11,15 @@ calibrated twin, usually the one the agent trained on) corrected by what was jus
 (``m(q)`` read as the camera reads it, clipped at its edge, so that a spot the camera cuts does not
 skew the correction), and halves the move (up to ``halvings`` times, then holds still) while that
 centre lies outside the sensor shrunk by ``margin`` mm, or further out than the target itself where
-the target is nearer the edge than that. The machine never sees a vetoed move; ``vetoed`` counts them.
+the target is nearer the edge than that (a spot beyond that already may move, but not further out). The
+machine never sees a vetoed move; ``vetoed`` counts them.
+
+A deterministic policy held still proposes the same move from the same reading at the next step, and is
+held still again: with a target within a few hundredths of a mm of the edge, an agent whose approach
+overshoots it stays where it stopped for the rest of the episode. With ``fallback`` (an aligner, usually
+:class:`~rl.aligners.ModelAligner` on the same model, which plans to the target itself and shortens its
+moves at the edge) such a row takes the fallback's move instead, vetted alike; ``fallback_moves`` counts
+them, so that a figure can say how much of an alignment was not the policy's.
 
 Positions are mm and degrees (the DOFs'), spot states mm.
 """
@@ -35,15 +43,17 @@ class SensorGuard:
         model: the beamline whose predictions vet them (its sensor's size is the limit).
         margin: mm kept between the predicted spot centre and the sensor's edge.
         halvings: how many times a move is halved before the guard holds still instead.
+        fallback: an aligner whose move replaces one the guard would hold still (None: hold still).
     """
 
-    def __init__(self, inner, model: Beamline, margin: float = DEFAULT_MARGIN, halvings: int = 3):
+    def __init__(self, inner, model: Beamline, margin: float = DEFAULT_MARGIN, halvings: int = 3, fallback=None):
         if not np.isfinite(margin) or margin < 0:
             raise ValueError(f"margin must be a finite number of mm >= 0, got {margin!r}")
         if isinstance(halvings, bool) or not isinstance(halvings, int) or halvings < 0:
             raise ValueError(f"halvings must be an integer >= 0, got {halvings!r}")
         self.inner, self.margin, self.halvings = inner, float(margin), halvings
-        self.name = f"{inner.name} + sensor guard"
+        self.fallback = fallback
+        self.name = f"{inner.name} + sensor guard" + (f" (falling back on {fallback.name})" if fallback else "")
         self.camera = model  # reads the spot as the camera does, for the correction from a measurement
         self.model = unbounded_sensor(model)  # predictions exist beyond the edge the guard keeps off
         self.half = np.array([model.detector.width, model.detector.height]) / 2
@@ -72,14 +82,33 @@ class SensorGuard:
         self.task, self.dofs, self.states = task, np.array(dofs, float), np.array(states, float)
         # the limit per axis: the sensor less the margin, but never short of a target nearer the edge
         self.limit = np.minimum(np.maximum(self.half - self.margin, np.abs(targets[:, :2])), self.half)
-        self.vetoed = 0
+        self.vetoed = self.fallback_moves = 0
+        if self.fallback is not None:
+            self.fallback.reset(task, dofs.copy(), states.copy(), targets.copy())
 
     def propose(self, active: np.ndarray) -> np.ndarray:
         actions = np.array(self.inner.propose(active), float)
         rows = np.flatnonzero(active)
         if not len(rows):
             return actions
+        fraction = self._safe_fraction(rows, actions)
+        self.vetoed += int((fraction < 1).sum())
+        actions[rows] *= fraction[:, None]
+        held = rows[fraction == 0]
+        if self.fallback is not None and len(held):
+            mask = np.zeros_like(active)
+            mask[held] = True
+            instead = np.array(self.fallback.propose(mask), float)
+            actions[held] = instead[held] * self._safe_fraction(held, instead)[:, None]
+            self.fallback_moves += int(np.abs(actions[held]).sum(1).astype(bool).sum())
+        return actions
+
+    def _safe_fraction(self, rows: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """Per row, the fraction of its action (1, 1/2, ... 1/2**halvings, else 0) whose predicted spot
+        centre stays within the limit, or on an axis where it is beyond it already, comes no further out."""
         offset = self.states[rows, :2] - self._as_measured(self.dofs[rows])
+        now = np.abs(self._centres(self.dofs[rows])[0] + offset)
+        allowed = np.maximum(self.limit[rows], now)
         fraction = np.ones(len(rows))
         pending = np.arange(len(rows))  # rows whose current fraction is not yet known to be safe
         for attempt in range(self.halvings + 2):
@@ -91,13 +120,21 @@ class SensorGuard:
             r = rows[pending]
             moved, _ = self.task.move(self.dofs[r], fraction[pending, None] * actions[r])
             centres, valid = self._centres(moved)
-            safe = valid & (np.abs(centres + offset[pending]) <= self.limit[r]).all(1)
+            safe = valid & (np.abs(centres + offset[pending]) <= allowed[pending]).all(1)
             pending = pending[~safe]
             fraction[pending] /= 2.0
-        self.vetoed += int((fraction < 1).sum())
-        actions[rows] *= fraction[:, None]
-        return actions
+        return fraction
 
     def observe(self, active, dofs, states, valid) -> None:
         self.inner.observe(active, dofs, states, valid)
+        if self.fallback is not None:
+            self.fallback.observe(active, dofs, states, valid)
         self.dofs[active], self.states[active] = dofs, states
+
+
+def guarded(inner, model: Beamline, margin: float = DEFAULT_MARGIN, fallback: bool = False) -> SensorGuard:
+    """``inner`` behind a sensor guard with ``model`` (a beamline); with ``fallback``, a row the guard would
+    hold still takes the model-based aligner's move on the same model (margin in mm)."""
+    from rl.aligners.model_based import ModelAligner
+
+    return SensorGuard(inner, model, margin=margin, fallback=ModelAligner(model) if fallback else None)

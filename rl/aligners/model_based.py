@@ -61,11 +61,12 @@ def model_jacobian(model: Beamline, dofs: np.ndarray, n_rays: int | None = None)
     """The model's states (B, 4), valid (B,) and d state / d DOF (B, 4, D) at ``dofs`` (B, D), by autograd.
 
     Each configuration's state depends on its own DOFs only, so four backward passes (one per state
-    component) give every row's Jacobian.
+    component) give every row's Jacobian. Works inside ``torch.no_grad()`` too (as evaluations run).
     """
-    q = torch.as_tensor(np.asarray(dofs, float)).clone().requires_grad_(True)
-    states, valid = model.state(q, n_rays=n_rays)
-    rows = [torch.autograd.grad(states[:, c].sum(), q, retain_graph=c < 3)[0] for c in range(4)]
+    with torch.enable_grad():
+        q = torch.as_tensor(np.asarray(dofs, float)).clone().requires_grad_(True)
+        states, valid = model.state(q, n_rays=n_rays)
+        rows = [torch.autograd.grad(states[:, c].sum(), q, retain_graph=c < 3)[0] for c in range(4)]
     return states.detach().numpy(), valid.numpy(), torch.stack(rows, dim=1).numpy()
 
 
