@@ -295,17 +295,17 @@ def cell_metrics(history: np.ndarray, lost: np.ndarray) -> dict:
             out[f"coverage_eps{eps}_k{k}"] = float(hit.mean())
             out[f"avg_k_eps{eps}_k{k}"] = float(first.mean())
             out[f"held_eps{eps}_k{k}"] = float(held.mean())
-            out |= _loss_before_stop(history[:, : k + 1], lost, hit, first, eps, k)
+            out |= _loss_before_stop(history[:, : k + 1], hit, first, eps, k)
     return out
 
 
-def _loss_before_stop(history: np.ndarray, lost: np.ndarray, hit, first, eps: float, k: int) -> dict:
+def _loss_before_stop(history: np.ndarray, hit, first, eps: float, k: int) -> dict:
     """Beam loss of an operator who stops at the first reading within ``eps`` (mm) or after ``k`` steps:
     the fraction of episodes that lost the beam before stopping, and of the steps taken that lost it.
     (The matrix's episodes run on after a hit; a loss after it is one such an operator never sees.)"""
     gone = ~np.isfinite(history)  # a lost beam reads inf from the step that lost it on
     lost_at = np.where(gone.any(1), gone.argmax(1), k + 1)
-    before = lost & (lost_at <= k) & ~(hit & (first < lost_at))
+    before = gone.any(1) & ~hit  # a hit always comes before the loss: a lost beam never reads within eps
     steps = np.where(before, lost_at, first)  # an episode that never hit ran all k steps (first == k)
     return {
         f"lost_before_eps{eps}_k{k}": float(before.mean()),

@@ -91,24 +91,25 @@ class SensorGuard:
         rows = np.flatnonzero(active)
         if not len(rows):
             return actions
-        fraction = self._safe_fraction(rows, actions)
+        offset = self.states[rows, :2] - self._as_measured(self.dofs[rows])
+        allowed = np.maximum(self.limit[rows], np.abs(self._centres(self.dofs[rows])[0] + offset))
+        fraction = self._safe_fraction(rows, actions, offset, allowed)
         self.vetoed += int((fraction < 1).sum())
         actions[rows] *= fraction[:, None]
-        held = rows[fraction == 0]
-        if self.fallback is not None and len(held):
+        held = fraction == 0
+        if self.fallback is not None and held.any():
             mask = np.zeros_like(active)
-            mask[held] = True
+            mask[rows[held]] = True
             instead = np.array(self.fallback.propose(mask), float)
-            actions[held] = instead[held] * self._safe_fraction(held, instead)[:, None]
-            self.fallback_moves += int(np.abs(actions[held]).sum(1).astype(bool).sum())
+            kept = self._safe_fraction(rows[held], instead, offset[held], allowed[held])
+            actions[rows[held]] = instead[rows[held]] * kept[:, None]
+            self.fallback_moves += int(np.abs(actions[rows[held]]).sum(1).astype(bool).sum())
         return actions
 
-    def _safe_fraction(self, rows: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    def _safe_fraction(self, rows: np.ndarray, actions: np.ndarray, offset, allowed) -> np.ndarray:
         """Per row, the fraction of its action (1, 1/2, ... 1/2**halvings, else 0) whose predicted spot
-        centre stays within the limit, or on an axis where it is beyond it already, comes no further out."""
-        offset = self.states[rows, :2] - self._as_measured(self.dofs[rows])
-        now = np.abs(self._centres(self.dofs[rows])[0] + offset)
-        allowed = np.maximum(self.limit[rows], now)
+        centre (the model's, plus ``offset`` from the last measurement) stays within ``allowed`` (mm): the
+        limit, or on an axis where the spot is beyond it already, no further out than it is."""
         fraction = np.ones(len(rows))
         pending = np.arange(len(rows))  # rows whose current fraction is not yet known to be safe
         for attempt in range(self.halvings + 2):
