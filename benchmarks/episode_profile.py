@@ -8,7 +8,9 @@ its size part (beta times mean |da|, |db|), and the fractions of episodes within
 step. For the episodes that never reached 0.1 mm in the first 10 steps it prints how far their last step
 moved the spot, how many DOFs sit at a range limit, and whether the centre or the size part dominates:
 an agent whose failures hover (move a little, stay near the target) lacks precision; one whose failures
-are frozen (the same clipped move every step) cannot see its range limits.
+are frozen (the same clipped move every step) cannot see its range limits. Last, it splits the failures by
+where the target lies: in the sensor's outer band (centre beyond ``EDGE_BAND`` of the half-width or
+half-height) or inside it, since targets near the edge are where system2's agents fail most.
 """
 
 from __future__ import annotations
@@ -26,6 +28,13 @@ from rl.env import AlignmentTask
 from rl.evaluate import run_episodes
 
 FAILURE_HORIZON = 10  # steps: an episode "fails" if it is not within 0.1 mm at any of its first 10 steps
+EDGE_BAND = 0.8  # a target "near the edge": its centre beyond this fraction of the sensor's half-width or half-height
+
+
+def near_edge(targets: np.ndarray, width: float, height: float, band: float = EDGE_BAND) -> np.ndarray:
+    """Which target states ``(n, 4)`` (mm) have their centre in the sensor's outer band: |cx| beyond
+    ``band`` times half the ``width`` or |cy| beyond ``band`` times half the ``height`` (mm)."""
+    return (np.abs(targets[:, 0]) > band * width / 2) | (np.abs(targets[:, 1]) > band * height / 2)
 
 
 def error_parts(states: np.ndarray, targets: np.ndarray, beta: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
@@ -57,6 +66,7 @@ def profile(agent, config: dict, pairs: int, steps: int, seed: int) -> dict:
         "lost": result.lost,
         "last_move": last_move,
         "at_limit": at_limit,
+        "near_edge": near_edge(episodes[2], backend.beamline.detector.width, backend.beamline.detector.height),
     }
 
 
@@ -100,6 +110,14 @@ def main(argv: list[str] | None = None) -> int:
             f"{np.median(result['at_limit'][~failed]):.0f} in the others), centre part dominating in "
             f"{np.mean(centre[failed, -1] > size[failed, -1]):.1%}"
         )
+        edge = result["near_edge"]
+        share = {True: "near the sensor's edge", False: "inside"}
+        parts = [
+            f"{int(np.sum(edge == where))} targets {share[where]}: {np.mean(failed[edge == where]):.1%} fail"
+            for where in (True, False)
+            if np.any(edge == where)
+        ]
+        print(f"by target (edge band {EDGE_BAND:g} of the half-sensor): " + "; ".join(parts))
     return 0
 
 

@@ -237,3 +237,55 @@ def test_past_the_edge_keeps_two_randomised_cameras_on_the_same_machines():
     s_wide, _ = merged.wide.state(np.zeros((8, 12)))
     assert v_real.all()
     np.testing.assert_allclose(s_real, s_wide, atol=1e-9)  # the same machines and readout noise, whole spots
+
+
+def _near_edge(states, detector, band=0.8):
+    return (np.abs(states[:, 0]) > band * detector.width / 2) | (np.abs(states[:, 1]) > band * detector.height / 2)
+
+
+def test_balanced_targets_put_more_of_them_near_the_sensors_edge_and_all_are_real_spots(monkeypatch):
+    import rl.env
+    from rl.env import BalancedTargets
+
+    monkeypatch.setattr(rl.env, "TARGET_POOL", 600)
+    task = BeamlineAlign(beamline=SYSTEM1).task
+    detector = task.backend.beamline.detector
+    draws = {alpha: BalancedTargets(task, np.random.default_rng(0), alpha) for alpha in (0.0, 1.0)}
+    plain, balanced = (draws[a].draw(np.random.default_rng(5), 4000) for a in (0.0, 1.0))
+    # alpha 0 samples the pool uniformly: the task's own distribution of spot centres
+    assert np.allclose(draws[0.0].probabilities, 1 / 600)
+    assert _near_edge(balanced, detector).mean() > _near_edge(plain, detector).mean() + 0.05
+
+    def bin_entropy(states):  # of the spot centres on a 10 x 10 grid over the sensor: higher is more even
+        counts, *_ = np.histogram2d(states[:, 0], states[:, 1], bins=10, range=[[-2.56, 2.56], [-2.048, 2.048]])
+        p = counts[counts > 0] / counts.sum()
+        return -(p * np.log(p)).sum()
+
+    assert bin_entropy(balanced) > bin_entropy(plain) + 0.1  # ln(100) = 4.61 is the most there is
+    # every target is the traced state of a configuration the task drew (reachable, on the sensor)
+    dofs, states = task.draw_valid(np.random.default_rng(0), 600)
+    pool = {tuple(row) for row in states.round(9)}
+    assert all(tuple(row) in pool for row in balanced.round(9))
+    for bad in (-0.1, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="target_balance"):
+            BeamlineAlignVector(num_envs=2, beamline=SYSTEM1, target_balance=bad)
+
+
+def test_a_vector_env_with_balanced_targets_draws_them_reproducibly_and_keeps_given_targets(monkeypatch):
+    import rl.env
+
+    monkeypatch.setattr(rl.env, "TARGET_POOL", 300)
+    runs = []
+    for _ in range(2):
+        env = BeamlineAlignVector(num_envs=4, beamline=SYSTEM1, target_balance=0.5, max_steps=1)
+        obs, _ = env.reset(seed=3)
+        targets = [obs["desired_goal"].copy()]
+        obs, *_ = env.step(np.zeros((4, 12)))
+        obs, *_ = env.step(np.zeros((4, 12)))  # every episode ended at max_steps 1: four new targets
+        targets.append(obs["desired_goal"].copy())
+        assert np.isin(targets[1], env._balanced.states.astype(np.float32)).all()
+        runs.append(np.concatenate(targets))
+    assert np.array_equal(runs[0], runs[1]) and not np.array_equal(runs[0][:4], runs[0][4:])
+    given = np.array([0.5, -0.2, 0.4, 0.3])
+    obs, _ = env.reset(seed=3, options={"target_state": given})
+    assert np.allclose(obs["desired_goal"], given)

@@ -28,3 +28,17 @@ def test_step_zero_is_the_starting_error_of_the_seeded_pairs(capsys):
     assert result["total"].shape == (6, 4) and np.isfinite(result["total"][~result["lost"]]).all()
     assert main([str(AGENT), "--pairs", "4", "--steps", "2"]) == 0
     assert "| 2 |" in capsys.readouterr().out
+
+
+def test_targets_near_the_edge_are_those_in_the_sensors_outer_band():
+    from benchmarks.episode_profile import near_edge
+
+    targets = np.array([[0.0, 0.0, 0.1, 0.1], [9.0, 0.0, 0.1, 0.1], [-7.9, 4.1, 0.1, 0.1], [7.9, -3.9, 0.1, 0.1]])
+    assert near_edge(targets, width=20.0, height=10.0).tolist() == [False, True, True, False]
+    agent, saved = load_agent(AGENT)
+    result = profile(agent, saved["config"], pairs=40, steps=2, seed=1)
+    task = AlignmentTask(make_backend("raytrace", saved["config"]["beamline"]))
+    targets = task.initial(np.random.default_rng(1), 40, None)[2]
+    detector = task.backend.beamline.detector
+    half = 0.8 * np.array([detector.width, detector.height]) / 2
+    assert np.array_equal(result["near_edge"], (np.abs(targets[:, :2]) > half).any(1))
