@@ -192,44 +192,6 @@ class AlignmentTask:
         return moved, moved != wanted
 
 
-TARGET_POOL = 4000  # configurations BalancedTargets draws its targets from (system2: ~1 min of tracing)
-
-
-class BalancedTargets:
-    """Training targets whose spot centres cover the sensor more evenly than uniform DOF draws do.
-
-    Uniform draws of many DOFs put the spot's centre near the sensor's middle (their sum is nearly
-    Gaussian), so targets near the edge are rare in training and are where agents fail (system2: 8 % of
-    targets, half of them missed; ``benchmarks/episode_profile.py``). This draws ``pool`` valid
-    configurations once (the task's own rules, ``start_window`` included), bins their centres on a
-    ``bins`` x ``bins`` grid over the sensor, and samples a target with weight ``count(bin) ** -alpha``:
-    ``alpha`` 0 is the task's own distribution, 1 every occupied bin alike. Each target is still the state
-    of a real configuration, so it is reachable. Evaluation pairs never come from here.
-    """
-
-    def __init__(
-        self, task: AlignmentTask, rng: np.random.Generator, alpha: float, pool: int | None = None, bins: int = 10
-    ):
-        self.check(alpha)
-        self.states = task.draw_valid(rng, pool or TARGET_POOL)[1]
-        half = task.state_high[:2].astype(float)
-        cell = np.clip(((self.states[:, :2] / half + 1.0) / 2.0 * bins).astype(int), 0, bins - 1)
-        flat = cell[:, 0] * bins + cell[:, 1]
-        weights = np.bincount(flat, minlength=bins * bins)[flat].astype(float) ** -alpha
-        self.probabilities = weights / weights.sum()
-
-    @staticmethod
-    def check(alpha) -> None:
-        """``alpha`` must be a number in [0, 1]; a ValueError naming ``target_balance`` otherwise."""
-        _check_number("target_balance", alpha, low=0.0)
-        if alpha > 1.0:
-            raise ValueError(f"target_balance must be in [0, 1], got {alpha!r}")
-
-    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``n`` target states (n, 4) mm."""
-        return self.states[rng.choice(len(self.states), size=n, p=self.probabilities)].copy()
-
-
 class BeamlineAlign(gym.Env):
     """Align one beamline: see the module docstring for spaces, reward, termination and reset.
 
@@ -335,9 +297,7 @@ class BeamlineAlign(gym.Env):
 class BeamlineAlignVector(VectorEnv):
     """N alignment environments stepped together: each step is one batched backend call.
 
-    Same spaces, rules and arguments as :class:`BeamlineAlign`, plus ``num_envs`` and ``target_balance``
-    (0 to 1, default 0: targets as the task draws them; above 0, training targets from
-    :class:`BalancedTargets`, whose centres cover the sensor more evenly). Sub-environments
+    Same spaces, rules and arguments as :class:`BeamlineAlign` (plus ``num_envs``). Sub-environments
     reset on the step after their episode ends (Gymnasium's next-step autoreset, as its Sync and Async
     vector environments do by default): that step returns the new episode's first observation, reward
     0 and neither terminated nor truncated. ``info`` holds arrays over environments.
@@ -345,10 +305,8 @@ class BeamlineAlignVector(VectorEnv):
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int = 1, target_balance: float = 0.0, **kwargs):
+    def __init__(self, num_envs: int = 1, **kwargs):
         env = BeamlineAlign(**kwargs)  # builds the backend and spaces once
-        BalancedTargets.check(target_balance)  # the pool is drawn at the first reset, with the seeded RNG
-        self.target_balance, self._balanced = float(target_balance), None
         self.task, self.beamline, self.dof_names = env.task, env.beamline, env.dof_names
         self.num_envs = num_envs
         self.single_observation_space, self.single_action_space = env.observation_space, env.action_space
@@ -372,18 +330,11 @@ class BeamlineAlignVector(VectorEnv):
         super().reset(seed=seed)
         self._new_machines(np.arange(self.num_envs))
         self._dofs, self._states, self._targets = self.task.initial(self.np_random, self.num_envs, options)
-        if self.target_balance and not (options and {"target_dofs", "target_state"} & set(options)):
-            self._targets = self._balanced_targets(self.num_envs)
         self._steps[:] = 0
         self._lost = np.zeros(self.num_envs, bool)
         self._done = np.zeros(self.num_envs, bool)
         obs = self._observations()
         return obs, self._infos(obs, np.zeros((self.num_envs, self.task.n_dofs), bool))
-
-    def _balanced_targets(self, n: int) -> np.ndarray:
-        if self._balanced is None:
-            self._balanced = BalancedTargets(self.task, self.np_random, self.target_balance)
-        return self._balanced.draw(self.np_random, n)
 
     def step(self, actions):
         if self._dofs is None:
@@ -396,8 +347,6 @@ class BeamlineAlignVector(VectorEnv):
         if restart.any():  # next-step autoreset of the environments that ended on the last step
             self._new_machines(np.flatnonzero(restart))
             d, s, t = self.task.initial(self.np_random, int(restart.sum()), None)
-            if self.target_balance:
-                t = self._balanced_targets(len(t))
             self._dofs[restart], self._states[restart], self._targets[restart] = d, s, t
             self._steps[restart], self._lost[restart] = 0, False
             clipped[restart] = False

@@ -59,7 +59,6 @@ class TrainConfig:
     observe_moves: bool = False  # ... and/or the moves since the episode began (docs/sim2real.md)
     randomize: str | None = None  # a domain-randomisation spec (YAML): every episode another machine
     camera_scale: float = 1.0  # train with a camera this many times wider and higher (docs/agents.md)
-    target_balance: float = 0.0  # training targets spread over the sensor (rl.env.BalancedTargets); 0: as drawn
     her_ratio: float = 0.8
     buffer_episodes: int = 20_000
     learning_starts: int = 2_000  # transitions collected before the first update
@@ -102,7 +101,6 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
         epsilon=config.epsilon,
         max_steps=config.max_steps,
         device=config.device,
-        target_balance=config.target_balance,
         **(camera.options if camera else {}),
     )
     task, beamline = envs.task, envs.beamline
@@ -386,8 +384,6 @@ def _run_label(config: dict) -> str:
         parts.append("goal error")
     if config.get("camera_scale", 1.0) != 1.0:
         parts.append(f"camera x{config['camera_scale']:g}")
-    if config.get("target_balance", 0.0):
-        parts.append(f"targets balanced {config['target_balance']:g}")
     return ", ".join(parts)
 
 
@@ -414,11 +410,6 @@ OPTIONS = {  # option: (type that checks its range, help with its unit)
         cli.positive_float,
         "train with a camera this many times wider and higher (>= 1): exploration that carries the spot past "
         "the sensor's edge does not end the episode; starts, targets and evaluation stay on the file's camera",
-    ),
-    "target_balance": (
-        cli.probability,
-        "spread the training targets over the sensor: weight count(bin) ** -ALPHA on a 10 x 10 grid of spot "
-        "centres (0: the paper's uniform draws; 1: every bin alike); evaluation pairs stay uniform draws",
     ),
     "randomize": (
         cli.existing_file,

@@ -341,17 +341,3 @@ def test_training_with_a_wider_camera_keeps_the_files_beamline_and_camera(tmp_pa
     assert "can only be wider" in capsys.readouterr().err
     assert main([*args, "--camera-scale", "2", "--backend", "surrogate", "--surrogate", __file__]) == 2
     assert "needs --backend raytrace" in capsys.readouterr().err
-
-
-def test_training_with_balanced_targets_records_the_option_and_refuses_one_out_of_range(tmp_path, monkeypatch, capsys):
-    import rl.env
-    from rl import checkpoints
-    from rl.train import main, train
-    from tests.conftest import tiny_train_config
-
-    monkeypatch.setattr(rl.env, "TARGET_POOL", 200)
-    run_dir = train(tiny_train_config(tmp_path / "run", target_balance=0.5))
-    assert checkpoints.load(run_dir / "best.pt")["config"]["target_balance"] == 0.5
-    with pytest.raises(SystemExit) as exit_info:
-        main(["--beamline", SYSTEM1, "--run-dir", str(tmp_path / "r2"), "--target-balance", "1.5"])
-    assert exit_info.value.code == 2 and "target-balance" in capsys.readouterr().err
