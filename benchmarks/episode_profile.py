@@ -70,6 +70,10 @@ def profile(agent, config: dict, pairs: int, steps: int, seed: int) -> dict:
     }
 
 
+def _fail_rate(failed: np.ndarray, group: np.ndarray) -> str:
+    return f"{np.mean(failed[group]):.1%}" if group.any() else "-"
+
+
 def build_parser() -> cli.Parser:
     """The command-line parser (also used by the docs tests to check every documented command)."""
     parser = cli.Parser(prog="python benchmarks/episode_profile.py", description=__doc__.split("\n\n")[0])
@@ -111,13 +115,10 @@ def main(argv: list[str] | None = None) -> int:
             f"{np.mean(centre[failed, -1] > size[failed, -1]):.1%}"
         )
         edge = result["near_edge"]
-        share = {True: "near the sensor's edge", False: "inside"}
-        parts = [
-            f"{int(np.sum(edge == where))} targets {share[where]}: {np.mean(failed[edge == where]):.1%} fail"
-            for where in (True, False)
-            if np.any(edge == where)
-        ]
-        print(f"by target (edge band {EDGE_BAND:g} of the half-sensor): " + "; ".join(parts))
+        print(
+            f"by target (edge band {EDGE_BAND:g} of the half-sensor): {edge.sum()} near the sensor's edge, "
+            f"{_fail_rate(failed, edge)} of them fail; {(~edge).sum()} inside, {_fail_rate(failed, ~edge)} fail"
+        )
     return 0
 
 
