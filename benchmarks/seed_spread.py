@@ -25,7 +25,7 @@ from optics_twin.backends import make_backend
 from optics_twin.beamline import load
 from optics_twin.schema import BeamlineError
 from rl.aligners import PolicyAligner, run_aligner
-from rl.aligners.guard import guarded
+from rl.aligners.guard import check_guard_options, guarded
 from rl.aligners.policy import PolicyView
 from rl.baselines import coverage_and_avg_k
 from rl.benchmark import AGENT_LABELS, paper_name, read_paper_figures
@@ -130,8 +130,7 @@ def build_parser() -> cli.Parser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        if args.guard_fallback and not args.guard:
-            raise BeamlineError("--guard-fallback needs --guard MODEL")
+        check_guard_options(args.guard, args.guard_fallback)
         rows, system = evaluate(
             args.checkpoints, args.pair_seeds, args.pairs, args.max_steps, args.guard, args.guard_fallback
         )

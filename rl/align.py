@@ -29,7 +29,7 @@ from optics_twin.backends import make_backend
 from optics_twin.beamline import load
 from optics_twin.schema import BeamlineError
 from rl.aligners import JacobianAligner, ModelAligner, PolicyAligner, run_aligner
-from rl.aligners.guard import DEFAULT_MARGIN, guarded
+from rl.aligners.guard import DEFAULT_MARGIN, check_guard_options, guarded
 from rl.aligners.policy import PolicyView
 from rl.env import AlignmentTask
 
@@ -120,8 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as error:
             raise BeamlineError(str(error)) from None
         aligner = make_aligner(args.method, model, args.agent, backend.beamline, args.allow_other_beamline)
-        if args.guard_fallback and not args.guard:
-            raise BeamlineError("--guard-fallback needs --guard")
+        check_guard_options(args.guard, args.guard_fallback)
         if args.guard:
             aligner = guarded(aligner, model, args.guard_margin, args.guard_fallback)
         result = run_aligner(aligner, task, pairs, args.max_steps, args.epsilon)

@@ -57,7 +57,7 @@ from optics_twin.beamline import Beamline, load
 from optics_twin.reference import Dataset, read_dataset
 from optics_twin.schema import BeamlineError
 from rl.aligners.base import run_aligner
-from rl.aligners.guard import guarded
+from rl.aligners.guard import check_guard_options, guarded
 from rl.aligners.policy import PolicyAligner, PolicyView
 from rl.checkpoints import load_agent
 from rl.env import AlignmentTask
@@ -522,8 +522,7 @@ def main(argv: list[str] | None = None) -> int:
             raise BeamlineError(f"--models: no such beamline among {list(models.values())}")
         if args.guard and not Path(args.guard).is_file():
             raise BeamlineError(f"--guard {args.guard}: no such beamline file")
-        if args.guard_fallback and not args.guard:
-            raise BeamlineError("--guard-fallback needs --guard BEAMLINE")
+        check_guard_options(args.guard, args.guard_fallback)
         guard = load(args.guard) if args.guard else None
         guard_label = " + guard + model fallback" if args.guard_fallback else " + guard"
         pairs_n = 8 if args.quick else args.pairs

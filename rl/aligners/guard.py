@@ -29,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from optics_twin.beamline import Beamline
+from optics_twin.schema import BeamlineError
 from rl.aligners.model_based import unbounded_sensor
 from rl.env import AlignmentTask
 
@@ -131,6 +132,12 @@ class SensorGuard:
         if self.fallback is not None:
             self.fallback.observe(active, dofs, states, valid)
         self.dofs[active], self.states[active] = dofs, states
+
+
+def check_guard_options(guard, fallback: bool) -> None:
+    """The CLIs' rule for ``--guard`` and ``--guard-fallback``: a fallback needs a guard (BeamlineError)."""
+    if fallback and not guard:
+        raise BeamlineError("--guard-fallback needs --guard (the fallback moves on the guard's model)")
 
 
 def guarded(inner, model: Beamline, margin: float = DEFAULT_MARGIN, fallback: bool = False) -> SensorGuard:
