@@ -68,15 +68,13 @@ class SensorGuard:
         states, valid = self.model.state(np.asarray(dofs, float))
         return np.asarray(states)[:, :2], np.asarray(valid, bool)
 
-    def _as_measured(self, dofs: np.ndarray) -> np.ndarray:
+    def _as_measured(self, dofs: np.ndarray, unbounded: np.ndarray) -> np.ndarray:
         """The model's centres as the camera reads them: a spot cut by the sensor's edge gives clipped
         moments (the unbounded centre would lie beyond the edge, and the correction would pull every
-        prediction back inside); where the model's camera sees nothing, the unbounded centre."""
+        prediction back inside); where the model's camera sees nothing, ``unbounded``, the model's
+        centres at the same ``dofs`` (mm)."""
         seen, seen_valid = self.camera.state(np.asarray(dofs, float))
-        centres, unseen = np.array(seen)[:, :2], ~np.asarray(seen_valid, bool)
-        if unseen.any():
-            centres[unseen] = self._centres(np.asarray(dofs)[unseen])[0]
-        return centres
+        return np.where(np.asarray(seen_valid, bool)[:, None], np.asarray(seen)[:, :2], unbounded)
 
     def reset(self, task: AlignmentTask, dofs, states, targets) -> None:
         self.inner.reset(task, dofs.copy(), states.copy(), targets.copy())
@@ -92,8 +90,9 @@ class SensorGuard:
         rows = np.flatnonzero(active)
         if not len(rows):
             return actions
-        offset = self.states[rows, :2] - self._as_measured(self.dofs[rows])
-        allowed = np.maximum(self.limit[rows], np.abs(self._centres(self.dofs[rows])[0] + offset))
+        unbounded = self._centres(self.dofs[rows])[0]  # traced once, for the correction and the limits
+        offset = self.states[rows, :2] - self._as_measured(self.dofs[rows], unbounded)
+        allowed = np.maximum(self.limit[rows], np.abs(unbounded + offset))
         fraction = self._safe_fraction(rows, actions, offset, allowed)
         self.vetoed += int((fraction < 1).sum())
         actions[rows] *= fraction[:, None]
