@@ -46,37 +46,40 @@ class RaytraceBackend:
         self.device = device
 
     def state(self, dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.state_on_sensors(dofs, [None])[0]
+
+    def state_on_sensors(self, dofs: np.ndarray, sensors) -> list[tuple[np.ndarray, np.ndarray]]:
+        """:meth:`state` as several cameras read it, for one trace (:meth:`Beamline.state_on_sensors`)."""
         with torch.no_grad():
-            return self.beamline.state(
-                np.asarray(dofs, float), n_rays=self.n_rays, dtype=self.dtype, device=self.device
+            return self.beamline.state_on_sensors(
+                np.asarray(dofs, float), sensors, n_rays=self.n_rays, dtype=self.dtype, device=self.device
             )
 
 
 class PastTheEdgeBackend:
     """The real camera's reading wherever it sees the spot, and past its edge a wider camera's.
 
-    ``real`` and ``wide`` are backends of one beamline whose cameras differ only in size
-    (:meth:`~optics_twin.Beamline.with_wider_camera`). Through it a move that carries the spot off the
-    sensor does not lose the beam, while a spot the sensor's edge cuts still reads as the real camera
-    reads it. For training (``rl.train --camera-scale``); randomised backends built alike (same spec and
-    seed) stay in step, since both are asked for every episode's new machines.
+    ``wide`` is a backend (raytrace or randomised) of the beamline with the wider camera
+    (:meth:`~optics_twin.Beamline.with_wider_camera`), ``sensor`` the real camera's ``(width, height)``
+    in mm: each batch is traced once and read through both (``wide.state_on_sensors``). Through it a
+    move that carries the spot off the sensor does not lose the beam, while a spot the sensor's edge
+    cuts still reads as the real camera reads it. For training (``rl.train --camera-scale``).
     """
 
-    def __init__(self, real: Backend, wide: Backend):
-        self.real, self.wide = real, wide
+    def __init__(self, wide, sensor: tuple[float, float]):
+        self.wide, self.sensor = wide, (float(sensor[0]), float(sensor[1]))
+        wide.beamline.check_sensor(self.sensor)
         self.beamline = wide.beamline  # its bounds: readings past the real sensor's edge are not clipped
-        self.name = real.name
+        self.name = wide.name
 
     def new_episodes(self, rows: np.ndarray, n_total: int) -> None:
-        for backend in (self.real, self.wide):
-            if hasattr(backend, "new_episodes"):
-                backend.new_episodes(rows, n_total)
+        if hasattr(self.wide, "new_episodes"):
+            self.wide.new_episodes(rows, n_total)
 
     def state(self, dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        real, on_sensor = (np.asarray(x) for x in self.real.state(dofs))
-        wide, arrived = (np.asarray(x) for x in self.wide.state(dofs))
-        on_sensor = on_sensor.astype(bool)
-        return np.where(on_sensor[:, None], real, wide), on_sensor | arrived.astype(bool)
+        (real, on_sensor), (wide, arrived) = self.wide.state_on_sensors(dofs, [self.sensor, None])
+        on_sensor = np.asarray(on_sensor, bool)
+        return np.where(on_sensor[:, None], real, wide), on_sensor | np.asarray(arrived, bool)
 
 
 class SurrogateBackend:

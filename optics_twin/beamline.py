@@ -369,24 +369,71 @@ class Beamline:
             ``(states, valid)``: (n, 4) ``[cx, cy, a, b]`` in mm on the detector, and (n,) bool, False
             where the beam is lost (those rows are zero). numpy in, numpy out; torch in, torch out.
         """
+        return self.state_on_sensors(dofs, [None], n_rays=n_rays, seed=seed, dtype=dtype, device=device)[0]
+
+    def state_on_sensors(
+        self, dofs, sensors, *, n_rays: int | None = None, seed: int | None = None, dtype=torch.float64, device=None
+    ) -> list:
+        """:meth:`state` as several cameras read it, for one trace: e.g. the real sensor inside the wider
+        camera of :meth:`with_wider_camera`, where a spot it cuts still reads as the real camera reads it.
+
+        Args:
+            dofs: as in :meth:`state` (mm, degrees).
+            sensors: per camera, its ``(width, height)`` in mm, centred where this file's detector is and
+                no larger than it, or None for the file's own detector.
+        Returns:
+            one ``(states, valid)`` per sensor, as :meth:`state` returns them.
+        """
         n = n_rays or self.n_rays
+        for sensor in sensors:
+            self.check_sensor(sensor)
 
         def traced(piece: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-            stats = self.spot(piece, n_rays=n, seed=seed, dtype=dtype, device=device).stats
-            return stats.state, stats.valid
+            result = self.trace(piece, n_rays=n, seed=seed, dtype=dtype, device=device)
+            enough = self.min_arrived(n)
+            stats = [spot_stats(result.u, result.v, self.arrived_on(result, sensor), enough) for sensor in sensors]
+            states = [self.reported(s.state, s.valid, piece) for s in stats]
+            return torch.cat(states, dim=-1), torch.stack([s.valid for s in stats], dim=-1)
 
-        return self.states_in_pieces(dofs, traced, max(1, _MAX_RAYS_PER_CHUNK // n), dtype, device)
+        piece = max(1, _MAX_RAYS_PER_CHUNK // n)
+        states, valid = self.states_in_pieces(dofs, traced, piece, dtype, device, cameras=len(sensors))
+        answers = [(states[..., 4 * k : 4 * k + 4], valid[..., k]) for k in range(len(sensors))]
+        if isinstance(states, np.ndarray):
+            answers = [(s.copy(), v.copy()) for s, v in answers]
+        return answers
 
-    def states_in_pieces(self, dofs, states_of, piece: int, dtype=torch.float64, device=None):
+    def arrived_on(self, result: TraceResult, sensor) -> torch.Tensor:
+        """The rays of ``result`` (a trace of this beamline) that the camera ``sensor`` catches: a
+        ``(width, height)`` in mm no larger than the file's detector, or None for the detector itself."""
+        if sensor is None:
+            return result.arrived
+        self.check_sensor(sensor)
+        return result.arrived_within(*sensor)
+
+    def check_sensor(self, sensor) -> None:
+        """Refuse a camera ``(width, height)`` (mm) that a trace of this beamline cannot read (None: its own)."""
+        if sensor is None:
+            return
+        width, height = (float(x) for x in sensor)
+        if not (0 < width <= self.detector.width and 0 < height <= self.detector.height):
+            raise ValueError(
+                f"{self.path}: a camera read from this trace must lie within its detector "
+                f"({self.detector.width:g} x {self.detector.height:g} mm), got {width:g} x {height:g} mm"
+            )
+
+    def states_in_pieces(
+        self, dofs, states_of, piece: int, dtype=torch.float64, device=None, cameras: int | None = None
+    ):
         """:meth:`state`'s handling of its input and output around ``states_of``, a function from a
-        (b, D) DOF tensor (mm, degrees; b <= ``piece``) to reported ``(states (b, 4) mm, valid (b,))``:
-        checks the DOFs, cuts the batch into pieces, joins the answers; numpy in, numpy out."""
+        (b, D) DOF tensor (mm, degrees; b <= ``piece``) to reported ``(states (b, 4) mm, valid (b,))``
+        (or for several ``cameras``, ``(b, 4 * cameras)`` and ``(b, cameras)``): checks the DOFs, cuts the batch
+        into pieces, joins the answers; numpy in, numpy out."""
         as_torch = isinstance(dofs, torch.Tensor)
         single = np.ndim(dofs) == 1
         dofs_t = self._as_dofs(dofs, dtype, device)
         if dofs_t.shape[0] == 0:  # an empty batch has an empty answer
-            states_t = dofs_t.new_zeros((0, 4))
-            valid_t = torch.zeros(0, dtype=torch.bool, device=dofs_t.device)
+            states_t = dofs_t.new_zeros((0, 4 * (cameras or 1)))
+            valid_t = torch.zeros((0,) if cameras is None else (0, cameras), dtype=torch.bool, device=dofs_t.device)
             return (states_t, valid_t) if as_torch else (states_t.cpu().numpy(), valid_t.cpu().numpy())
         answers = [states_of(dofs_t[start : start + piece]) for start in range(0, dofs_t.shape[0], piece)]
         if len(answers) == 1:

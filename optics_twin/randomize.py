@@ -146,12 +146,20 @@ class RandomizedBeamline:
     def state(self, dofs: np.ndarray, configurations: np.ndarray, rng: np.random.Generator | None = None):
         """States (n, 4) mm and valid (n,) of configuration i at DOFs i, as one batched trace; with
         ``rng``, each reading gets the spec's readout noise."""
+        return self.state_on_sensors(dofs, configurations, [None], rng)[0]
+
+    def state_on_sensors(self, dofs: np.ndarray, configurations: np.ndarray, sensors, rng=None) -> list:
+        """:meth:`state` as several cameras read it (``sensors`` as in
+        :meth:`optics_twin.Beamline.state_on_sensors`), for one trace; each reading of one spot gets the
+        same readout noise, as one camera's frame would."""
+        configurations_t, dofs_t = torch.as_tensor(configurations), torch.as_tensor(np.asarray(dofs, float))
         with torch.no_grad():
-            states, valid = self.model.states(torch.as_tensor(configurations), torch.as_tensor(np.asarray(dofs, float)))
-        states, valid = states.numpy(), valid.numpy()
-        if rng is not None and self.spec.noise.any():
-            states = np.where(valid[:, None], states + rng.standard_normal(states.shape) * self.spec.noise, 0.0)
-        return states, valid
+            traced = self.model.states_on_sensors(configurations_t, dofs_t, sensors)
+        answers = [(states.numpy(), valid.numpy()) for states, valid in traced]
+        if rng is None or not self.spec.noise.any():
+            return answers
+        noise = rng.standard_normal(answers[0][0].shape) * self.spec.noise
+        return [(np.where(valid[:, None], states + noise, 0.0), valid) for states, valid in answers]
 
 
 def spot_spread(beamline: Beamline, spec: RandomizationSpec, samples: int = 400, seed: int = 0) -> np.ndarray:
@@ -194,11 +202,15 @@ class RandomizedBackend:
         self.configurations[rows] = self.randomized.draw(self.rng, len(rows))
 
     def state(self, dofs: np.ndarray):
+        return self.state_on_sensors(dofs, [None])[0]
+
+    def state_on_sensors(self, dofs: np.ndarray, sensors) -> list:
+        """:meth:`state` as several cameras read it, for one trace (:meth:`RandomizedBeamline.state_on_sensors`)."""
         dofs = np.asarray(dofs, float)
         configurations = self.configurations
         if len(configurations) != len(dofs):  # not one row per environment (drawing starts and targets):
             configurations = np.zeros((len(dofs), configurations.shape[1]))  # the centre machine
-        return self.randomized.state(dofs, configurations, self.rng)
+        return self.randomized.state_on_sensors(dofs, configurations, sensors, self.rng)
 
 
 class PerturbedBackend:

@@ -81,6 +81,11 @@ class TraceResult:
                 out[name] = {LOSS_REASONS[int(r)]: int((reasons == r).sum()) for r in torch.unique(reasons)}
         return out
 
+    def arrived_within(self, width: float, height: float) -> torch.Tensor:
+        """(B, N) bool: the rays a smaller sensor, ``width`` x ``height`` (mm) centred where the traced
+        one is, would have caught. The same as tracing with that sensor, for one trace's cost."""
+        return self.arrived & (self.u.abs() <= 0.5 * width) & (self.v.abs() <= 0.5 * height)
+
     def lost_counts(self, names: list[str]) -> dict[str, torch.Tensor]:
         """Rays lost at each element and the detector, (B,) each, keyed by ``names`` (mirrors + detector)."""
         return {name: (self.lost_at == k).sum(-1) for k, name in enumerate(names)}

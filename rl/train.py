@@ -300,7 +300,7 @@ def training_backend(config: TrainConfig, camera: TrainingCamera | None = None):
 
     if camera is None:
         return machines(load(config.beamline))
-    return PastTheEdgeBackend(machines(camera.real), machines(camera.wide))
+    return PastTheEdgeBackend(machines(camera.wide), (camera.real.detector.width, camera.real.detector.height))
 
 
 class TrainingCamera(NamedTuple):

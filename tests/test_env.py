@@ -209,7 +209,7 @@ def test_past_the_edge_reads_as_the_real_camera_on_its_sensor_and_as_the_wider_o
 
     real = optics_twin.load(SYSTEM1)
     near, far = RaytraceBackend(real), RaytraceBackend(real.with_wider_camera(3.0))
-    merged = PastTheEdgeBackend(near, far)
+    merged = PastTheEdgeBackend(far, (real.detector.width, real.detector.height))
     tilt = np.zeros((60, 12))
     tilt[:, real.dof_names.index("m1.tilt_x")] = np.linspace(0.0, 0.4, 60)  # deg: the spot walks off the sensor
     (s_real, v_real), (s_wide, v_wide), (s, v) = near.state(tilt), far.state(tilt), merged.state(tilt)
@@ -219,21 +219,28 @@ def test_past_the_edge_reads_as_the_real_camera_on_its_sensor_and_as_the_wider_o
     cut = v_real & (np.abs(s_real - s_wide).max(1) > 1e-3)  # spots the edge cuts: the real camera's reading
     assert cut.any() and np.array_equal(s[cut], s_real[cut])
     assert merged.beamline.detector.width == 3 * real.detector.width
+    with pytest.raises(ValueError, match="within its detector"):  # a trace cannot read a camera wider than its own
+        PastTheEdgeBackend(near, (real.detector.width * 3.0, real.detector.height))
 
 
-def test_past_the_edge_keeps_two_randomised_cameras_on_the_same_machines():
+def test_past_the_edge_on_randomised_machines_reads_each_machine_as_two_cameras_would():
     from optics_twin.backends import PastTheEdgeBackend
     from optics_twin.randomize import RandomizationSpec, RandomizedBackend
 
     real = optics_twin.load(SYSTEM1)
     spec = RandomizationSpec.read(REPO / "beamlines" / "randomization.yaml")
+    assert spec.noise.any()  # the readout noise is drawn once per reading, for both cameras
+    near = RandomizedBackend(real, spec, seed=3)
+    far = RandomizedBackend(real.with_wider_camera(3.0), spec, seed=3)
     merged = PastTheEdgeBackend(
-        RandomizedBackend(real, spec, seed=3), RandomizedBackend(real.with_wider_camera(3.0), spec, seed=3)
+        RandomizedBackend(real.with_wider_camera(3.0), spec, seed=3), (real.detector.width, real.detector.height)
     )
+    tilt = np.zeros((8, 12))
+    tilt[:, real.dof_names.index("m1.tilt_x")] = np.linspace(0.0, 0.4, 8)  # deg: on the sensor, then off it
     for rows in (np.arange(8), np.array([1, 5])):
-        merged.new_episodes(rows, 8)
-        assert np.array_equal(merged.real.configurations, merged.wide.configurations)
-    s_real, v_real = merged.real.state(np.zeros((8, 12)))
-    s_wide, _ = merged.wide.state(np.zeros((8, 12)))
-    assert v_real.all()
-    np.testing.assert_allclose(s_real, s_wide, atol=1e-9)  # the same machines and readout noise, whole spots
+        for backend in (near, far, merged):
+            backend.new_episodes(rows, 8)
+        (s_real, v_real), (s_wide, v_wide), (s, v) = near.state(tilt), far.state(tilt), merged.state(tilt)
+        assert v_real.any() and not v_real.all() and v_wide.all() and v.all()
+        np.testing.assert_array_equal(s[v_real], s_real[v_real])  # the same machines and the same noise
+        np.testing.assert_array_equal(s[~v_real], s_wide[~v_real])

@@ -118,3 +118,26 @@ def test_wrong_dof_shape_is_a_clear_error():
     beamline = optics_twin.load(SYSTEMS[0])
     with pytest.raises(ValueError, match=r"shape \(n, 12\)"):
         beamline.state(np.zeros((2, 5)))
+
+
+@pytest.mark.parametrize("path", SYSTEMS, ids=lambda p: p.stem)
+def test_one_trace_read_through_a_smaller_camera_equals_tracing_with_that_camera(path):
+    beamline = optics_twin.load(path)
+    detector = beamline.spec.detector
+    half = (detector.width / 2, detector.height / 2)  # mm: a sensor a quarter the area, centred alike
+    small = optics_twin.Beamline(
+        beamline.spec.model_copy(
+            update={"detector": detector.model_copy(update={"width": half[0], "height": half[1], "pixels": None})}
+        )
+    )
+    dofs = random_dofs(beamline, 40, seed=1, scale=1.0)  # the full ranges: some spots cut or off the small one
+    (seen, seen_valid), (whole, whole_valid) = beamline.state_on_sensors(dofs, [half, None], n_rays=512)
+    alone, alone_valid = small.state(dofs, n_rays=512)
+    assert 0 < alone_valid.sum() < whole_valid.sum()
+    assert np.array_equal(seen_valid, alone_valid) and np.array_equal(seen, alone)
+    own, own_valid = beamline.state(dofs, n_rays=512)
+    assert np.array_equal(whole_valid, own_valid) and np.array_equal(whole, own)
+    with pytest.raises(ValueError, match="within its detector"):
+        beamline.state_on_sensors(dofs, [(2 * detector.width, detector.height)])
+    empty = beamline.state_on_sensors(np.zeros((0, len(beamline.dofs))), [half, None])
+    assert [(s.shape, v.shape) for s, v in empty] == [((0, 4), (0,))] * 2

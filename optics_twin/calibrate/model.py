@@ -258,6 +258,11 @@ class CalibrationModel:
         on row i of theta only, so one backward pass per state component gives the whole Jacobian
         (see :func:`jacobian`). Differentiable in ``theta`` and ``dofs``; float64.
         """
+        return self.states_on_sensors(theta, dofs, [None])[0]
+
+    def states_on_sensors(self, theta: torch.Tensor, dofs: torch.Tensor, sensors) -> list:
+        """:meth:`states` as several cameras read it, for one trace: ``sensors`` as in
+        :meth:`optics_twin.Beamline.state_on_sensors` ((width, height) mm within the file's detector, or None)."""
         bl = self.beamline
         parts = self.physical_tensors(theta)
         n = dofs.shape[0]
@@ -279,12 +284,15 @@ class CalibrationModel:
         source = parts["source"] if per_config else {k: v[0] for k, v in parts["source"].items()}
         origins, directions = differentiable_rays(bl.source, self.n_rays, dtype=theta.dtype, **source)
         result = trace(mirrors, bl.detector, origins, directions, mirror_poses, detector_pose)
-        stats = spot_stats(result.u, result.v, result.arrived, bl.min_arrived(self.n_rays))
         scale, offset = parts["readout"]
-        reported = stats.state * scale + offset
-        if bl.readout_slopes.any():  # the file's empirical size correction, held fixed (not fitted here)
-            reported = reported + dofs @ torch.as_tensor(bl.readout_slopes, dtype=dofs.dtype).T
-        return torch.where(stats.valid[:, None], reported, 0.0), stats.valid
+        answers = []
+        for sensor in sensors:
+            stats = spot_stats(result.u, result.v, bl.arrived_on(result, sensor), bl.min_arrived(self.n_rays))
+            reported = stats.state * scale + offset
+            if bl.readout_slopes.any():  # the file's empirical size correction, held fixed (not fitted here)
+                reported = reported + dofs @ torch.as_tensor(bl.readout_slopes, dtype=dofs.dtype).T
+            answers.append((torch.where(stats.valid[:, None], reported, 0.0), stats.valid))
+        return answers
 
     @staticmethod
     def _mirror(mirror: Mirror, value) -> Mirror:

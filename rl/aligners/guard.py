@@ -55,8 +55,8 @@ class SensorGuard:
         self.inner, self.margin, self.halvings = inner, float(margin), halvings
         self.fallback = fallback
         self.name = f"{inner.name} + sensor guard" + (f" (falling back on {fallback.name})" if fallback else "")
-        self.camera = model  # reads the spot as the camera does, for the correction from a measurement
         self.model = unbounded_sensor(model)  # predictions exist beyond the edge the guard keeps off
+        self.sensor = (model.detector.width, model.detector.height)  # the camera, for the correction from a measurement
         self.half = np.array([model.detector.width, model.detector.height]) / 2
         self.vetoed = 0
 
@@ -68,13 +68,14 @@ class SensorGuard:
         states, valid = self.model.state(np.asarray(dofs, float))
         return np.asarray(states)[:, :2], np.asarray(valid, bool)
 
-    def _as_measured(self, dofs: np.ndarray, unbounded: np.ndarray) -> np.ndarray:
-        """The model's centres as the camera reads them: a spot cut by the sensor's edge gives clipped
-        moments (the unbounded centre would lie beyond the edge, and the correction would pull every
-        prediction back inside); where the model's camera sees nothing, ``unbounded``, the model's
-        centres at the same ``dofs`` (mm)."""
-        seen, seen_valid = self.camera.state(np.asarray(dofs, float))
-        return np.where(np.asarray(seen_valid, bool)[:, None], np.asarray(seen)[:, :2], unbounded)
+    def _as_measured(self, dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The model's centres at ``dofs`` (mm) as the camera reads them, and unbounded, from one trace.
+        A spot cut by the sensor's edge reads with clipped moments (its unbounded centre lies beyond the
+        edge, and a correction from it would pull every prediction back inside); where the camera sees
+        nothing, the first are the unbounded centres too."""
+        (seen, seen_valid), (unbounded, _) = self.model.state_on_sensors(np.asarray(dofs, float), [self.sensor, None])
+        unbounded = unbounded[:, :2]
+        return np.where(seen_valid[:, None], seen[:, :2], unbounded), unbounded
 
     def reset(self, task: AlignmentTask, dofs, states, targets) -> None:
         self.inner.reset(task, dofs.copy(), states.copy(), targets.copy())
@@ -90,8 +91,8 @@ class SensorGuard:
         rows = np.flatnonzero(active)
         if not len(rows):
             return actions
-        unbounded = self._centres(self.dofs[rows])[0]  # traced once, for the correction and the limits
-        offset = self.states[rows, :2] - self._as_measured(self.dofs[rows], unbounded)
+        measured, unbounded = self._as_measured(self.dofs[rows])
+        offset = self.states[rows, :2] - measured
         allowed = np.maximum(self.limit[rows], np.abs(unbounded + offset))
         fraction = self._safe_fraction(rows, actions, offset, allowed)
         self.vetoed += int((fraction < 1).sum())
