@@ -158,11 +158,10 @@ class ModelAligner:
     def _model_states(self, q):
         """The model's reading at q (m, D) and where it has one: the camera's where it sees the beam, else
         the unbounded trace."""
-        s, valid = self.model.state(q, n_rays=self.n_rays)
-        edge = np.flatnonzero(self._near_edge(s))
-        if len(edge):
-            seen, seen_valid = self.camera.state(q[edge], n_rays=self.n_rays)
-            s[edge[seen_valid]] = seen[seen_valid]
+        sensors = [(self.camera.detector.width, self.camera.detector.height), None]  # one trace, both read
+        (seen, seen_valid), (s, valid) = self.model.state_on_sensors(q, sensors, n_rays=self.n_rays)
+        use = self._near_edge(s) & seen_valid
+        s[use] = seen[use]
         return s, valid
 
     def _model_jacobian(self, q):
