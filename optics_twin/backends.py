@@ -8,7 +8,9 @@ One protocol, two implementations, swappable everywhere a backend is chosen (``-
 
 A backend's ``state(dofs)`` takes (n, D) offsets from nominal in ``dof_names`` order (mm, degrees) and
 returns ``(states (n, 4) mm, valid (n,) bool)`` as numpy arrays; rows where ``valid`` is False are beam
-lost and their numbers are zero.
+lost and their numbers are zero. Traced backends (this module's raytrace one and
+``optics_twin.randomize.RandomizedBackend``) also read one trace through several cameras,
+``state_on_sensors(dofs, sensors)``, which :class:`PastTheEdgeBackend` is built on.
 """
 
 from __future__ import annotations
