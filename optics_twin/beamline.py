@@ -354,10 +354,15 @@ class Beamline:
         (``detector.readout``: scale and offset per component); the ellipse is the traced geometry.
         """
         result = self.trace(dofs, **kwargs)
-        n = result.u.shape[-1]
-        stats = spot_stats(result.u, result.v, result.arrived, self.min_arrived(n))
+        lost = result.lost_counts(self.element_names)
+        return Spot(stats=self.read(result, dofs), launched=result.u.shape[-1], lost=lost, result=result)
+
+    def read(self, result: TraceResult, dofs=None, sensor=None) -> SpotStats:
+        """The spot of a trace of this beamline at ``dofs`` (mm, degrees; for the readout's slopes) as the
+        camera ``sensor`` reports it: ``(width, height)`` mm within the file's detector, or None for it."""
+        stats = spot_stats(result.u, result.v, self.arrived_on(result, sensor), self.min_arrived(result.u.shape[-1]))
         stats.state = self.reported(stats.state, stats.valid, dofs)
-        return Spot(stats=stats, launched=n, lost=result.lost_counts(self.element_names), result=result)
+        return stats
 
     def state(self, dofs, *, n_rays: int | None = None, seed: int | None = None, dtype=torch.float64, device=None):
         """Spot states for a batch of DOF vectors: the twin's answer.
@@ -390,10 +395,8 @@ class Beamline:
 
         def traced(piece: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
             result = self.trace(piece, n_rays=n, seed=seed, dtype=dtype, device=device)
-            enough = self.min_arrived(n)
-            stats = [spot_stats(result.u, result.v, self.arrived_on(result, sensor), enough) for sensor in sensors]
-            states = [self.reported(s.state, s.valid, piece) for s in stats]
-            return torch.cat(states, dim=-1), torch.stack([s.valid for s in stats], dim=-1)
+            stats = [self.read(result, piece, sensor) for sensor in sensors]
+            return torch.cat([s.state for s in stats], dim=-1), torch.stack([s.valid for s in stats], dim=-1)
 
         piece = max(1, _MAX_RAYS_PER_CHUNK // n)
         states, valid = self.states_in_pieces(dofs, traced, piece, dtype, device, cameras=len(sensors))
