@@ -60,6 +60,8 @@ class TrainConfig:
     randomize: str | None = None  # a domain-randomisation spec (YAML): every episode another machine
     camera_scale: float = 1.0  # train with a camera this many times wider and higher (docs/agents.md)
     her_ratio: float = 0.8
+    lr_anneal_from: int | None = None  # from this transition on, both learning rates fall linearly ...
+    lr_anneal_to: float = 0.1  # ... to this fraction of theirs at total_steps (None above: constant)
     buffer_episodes: int = 20_000
     learning_starts: int = 2_000  # transitions collected before the first update
     updates_per_step: float = 0.4  # gradient updates per collected transition (the paper: 20 per 50-step episode)
@@ -229,6 +231,8 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
             # --- learn -------------------------------------------------------------------------------
             if step >= config.learning_starts and buffer.size > 0:
                 updates_due += config.updates_per_step * config.num_envs
+                if config.lr_anneal_from is not None:
+                    agent.scale_learning_rates(learning_rate_factor(config, step))
                 while updates_due >= 1.0:
                     batch = buffer.sample(config.ddpg.batch_size, rng, envs.compute_reward, envs.compute_terminated)
                     inputs = agent.inputs(batch["states"], batch["goals"])
@@ -281,6 +285,16 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
     log.close()
     plot_learning_curve(run_dir)
     return run_dir
+
+
+def learning_rate_factor(config: TrainConfig, step: int) -> float:
+    """The fraction of the configured learning rates used at transition ``step``: 1 until
+    ``lr_anneal_from``, then linearly down to ``lr_anneal_to`` at ``total_steps``."""
+    if config.lr_anneal_from is None or step <= config.lr_anneal_from:
+        return 1.0
+    span = max(config.total_steps - config.lr_anneal_from, 1)
+    done = min((step - config.lr_anneal_from) / span, 1.0)
+    return 1.0 - (1.0 - config.lr_anneal_to) * done
 
 
 def training_backend(config: TrainConfig, camera: TrainingCamera | None = None):
@@ -416,6 +430,12 @@ OPTIONS = {  # option: (type that checks its range, help with its unit)
         "domain-randomisation spec (YAML; docs/sim2real.md): each episode another machine",
     ),
     "her_ratio": (cli.probability, "fraction of sampled transitions relabelled with a future goal"),
+    "lr_anneal_from": (
+        cli.nonnegative_int,
+        "from this transition on, the actor's and critic's learning rates fall linearly to --lr-anneal-to "
+        "times theirs at --total-steps (a resumed run may add it)",
+    ),
+    "lr_anneal_to": (cli.probability, "fraction of the learning rates left at --total-steps (with --lr-anneal-from)"),
     "buffer_episodes": (cli.positive_int, "episodes the replay buffer holds"),
     "learning_starts": (cli.nonnegative_int, "transitions collected before the first update"),
     "updates_per_step": (cli.positive_float, "gradient updates per collected transition"),
@@ -484,6 +504,10 @@ def parse_args(argv) -> tuple[TrainConfig, bool, bool]:
         raise BeamlineError(f"--resume {args.resume} resumes in its own folder; drop --run-dir {args.run_dir}")
     if config.backend == "surrogate" and not config.surrogate:
         raise BeamlineError("--backend surrogate needs --surrogate CHECKPOINT")
+    if config.lr_anneal_from is not None and config.lr_anneal_from >= config.total_steps:
+        raise BeamlineError(
+            f"--lr-anneal-from {config.lr_anneal_from}: must be before --total-steps {config.total_steps}"
+        )
     return config, bool(args.resume), bool(args.overwrite)
 
 

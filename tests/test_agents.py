@@ -341,3 +341,27 @@ def test_training_with_a_wider_camera_keeps_the_files_beamline_and_camera(tmp_pa
     assert "can only be wider" in capsys.readouterr().err
     assert main([*args, "--camera-scale", "2", "--backend", "surrogate", "--surrogate", __file__]) == 2
     assert "needs --backend raytrace" in capsys.readouterr().err
+
+
+def test_learning_rates_anneal_linearly_from_the_given_step_to_the_fraction_at_the_end(tmp_path, capsys):
+    from rl import checkpoints
+    from rl.train import TrainConfig, learning_rate_factor, main, parse_args, train
+
+    schedule = TrainConfig(total_steps=1000, lr_anneal_from=600, lr_anneal_to=0.1)
+    factors = [learning_rate_factor(schedule, s) for s in (0, 600, 800, 1000, 1200)]
+    assert np.allclose(factors, [1.0, 1.0, 0.55, 0.1, 0.1])
+    assert learning_rate_factor(TrainConfig(total_steps=1000), 900) == 1.0  # no schedule: constant
+
+    run_dir = train(tiny_train_config(tmp_path / "run", lr_anneal_from=160, lr_anneal_to=0.25))
+    saved = checkpoints.load(run_dir / "last.pt")
+    assert saved["step"] == 320  # the last updates ran at the end of the schedule
+    for name in ("actor_optimiser", "critic_optimiser"):
+        assert saved["agent"][name]["param_groups"][0]["lr"] == pytest.approx(0.25 * 3e-4, rel=1e-12)
+    plain = checkpoints.load(train(tiny_train_config(tmp_path / "plain")) / "last.pt")
+    assert plain["agent"]["actor_optimiser"]["param_groups"][0]["lr"] == 3e-4
+
+    resumed = parse_args(["--resume", str(run_dir), "--total-steps", "640", "--lr-anneal-from", "480"])[0]
+    assert (resumed.lr_anneal_from, resumed.lr_anneal_to, resumed.total_steps) == (480, 0.25, 640)
+    args = ["--beamline", SYSTEM1, "--run-dir", str(tmp_path / "r2"), "--total-steps", "320"]
+    assert main([*args, "--lr-anneal-from", "320"]) == 2
+    assert "--lr-anneal-from 320: must be before --total-steps 320" in capsys.readouterr().err

@@ -131,6 +131,15 @@ class DDPG:
             return {}
         return {"critic_loss": critic_loss.item(), "actor_loss": actor_loss.item(), "q": target.mean().item()}
 
+    def scale_learning_rates(self, factor: float) -> None:
+        """Set both optimisers' learning rates to ``factor`` times the configured ``actor_lr`` / ``critic_lr``."""
+        for optimiser, lr in (
+            (self.actor_optimiser, self.config.actor_lr),
+            (self.critic_optimiser, self.config.critic_lr),
+        ):
+            for group in optimiser.param_groups:
+                group["lr"] = lr * factor
+
     def state_dict(self) -> dict:
         return {
             name: getattr(self, name).state_dict()
