@@ -63,9 +63,15 @@ def model_jacobian(model: Beamline, dofs: np.ndarray, n_rays: int | None = None)
     Each configuration's state depends on its own DOFs only, so four backward passes (one per state
     component) give every row's Jacobian. Works inside ``torch.no_grad()`` too (as evaluations run).
     """
+    return jacobian_of(lambda q: model.state(q, n_rays=n_rays), dofs)
+
+
+def jacobian_of(states_of, dofs: np.ndarray):
+    """:func:`model_jacobian` of any reading ``states_of``: a function from a (B, D) DOF tensor (mm,
+    degrees) to differentiable ``(states (B, 4), valid (B,))`` in which row b depends on row b alone."""
     with torch.enable_grad():
         q = torch.as_tensor(np.asarray(dofs, float)).clone().requires_grad_(True)
-        states, valid = model.state(q, n_rays=n_rays)
+        states, valid = states_of(q)
         rows = [torch.autograd.grad(states[:, c].sum(), q, retain_graph=c < 3)[0] for c in range(4)]
     return states.detach().numpy(), valid.numpy(), torch.stack(rows, dim=1).numpy()
 
@@ -155,24 +161,23 @@ class ModelAligner:
         """Rows whose (unbounded) spot reaches within two semi-axes of the sensor's edge."""
         return (np.abs(states[:, :2]) + 2.0 * states[:, 2:] > self.sensor).any(1)
 
-    def _model_states(self, q):
-        """The model's reading at q (m, D) and where it has one: the camera's where it sees the beam, else
-        the unbounded trace."""
-        sensors = [(self.camera.detector.width, self.camera.detector.height), None]  # one trace, both read
+    def _read(self, q: torch.Tensor):
+        """The model's reading at q (m, D) and where it has one: the camera's near the sensor's edge where
+        it sees the beam, else the unbounded trace (one trace read both ways; differentiable in q)."""
+        sensors = [(self.camera.detector.width, self.camera.detector.height), None]
         (seen, seen_valid), (s, valid) = self.model.state_on_sensors(q, sensors, n_rays=self.n_rays)
-        use = self._near_edge(s) & seen_valid
-        s[use] = seen[use]
-        return s, valid
+        use = torch.as_tensor(self._near_edge(s.detach().cpu().numpy()), device=s.device) & seen_valid
+        return torch.where(use[:, None], seen, s), valid
+
+    def _model_states(self, q):
+        """:meth:`_read` at q (m, D), numpy in and out."""
+        with torch.no_grad():
+            s, valid = self._read(torch.as_tensor(np.asarray(q, float)))
+        return s.numpy(), valid.numpy()
 
     def _model_jacobian(self, q):
         """:func:`model_jacobian` of the model as :meth:`_model_states` reads it."""
-        s, valid, jac = model_jacobian(self.model, q, self.n_rays)
-        edge = np.flatnonzero(self._near_edge(s))
-        if len(edge):
-            seen, seen_valid, seen_jac = model_jacobian(self.camera, q[edge], self.n_rays)
-            use = edge[seen_valid]
-            s[use], jac[use] = seen[seen_valid], seen_jac[seen_valid]
-        return s, valid, jac
+        return jacobian_of(self._read, q)
 
     def _predicted(self, idx, q, jacobian=True):
         """Predicted machine states at positions q (m, D) for episodes idx, with their model Jacobians
