@@ -30,6 +30,27 @@ def test_model_jacobian_is_the_finite_difference():
         assert np.allclose(jac[:, :, j], fd, atol=1e-5), beamline.dof_names[j]
 
 
+def test_the_aligners_jacobian_near_the_edge_is_the_finite_difference_of_what_the_camera_reads():
+    """Where the spot reaches the sensor's edge the aligner reads the real camera (the cut spot), else the
+    unbounded model: its Jacobian is the derivative of that reading, row by row."""
+    beamline = optics_twin.load(SYSTEM1)
+    aligner = ModelAligner(beamline)
+    dofs = np.random.default_rng(0).uniform(*beamline.dof_bounds, (60, 12))
+    unbounded = aligner.model.state(dofs)[0]
+    seen, seen_valid = beamline.state(dofs)
+    cut = aligner._near_edge(unbounded) & seen_valid & (np.abs(seen - unbounded).max(1) > 1e-3)
+    assert cut.sum() >= 3  # rows where the camera's reading differs from the unbounded spot
+    rows = np.flatnonzero(cut)[:3].tolist() + [int(np.flatnonzero(~aligner._near_edge(unbounded))[0])]
+    states, valid, jac = aligner._model_jacobian(dofs[rows])
+    assert valid.all() and np.array_equal(states[:3], seen[rows[:3]])
+    h = 1e-6
+    for j in range(12):
+        step = np.zeros(12)
+        step[j] = h
+        fd = (aligner._model_states(dofs[rows] + step)[0] - aligner._model_states(dofs[rows] - step)[0]) / (2 * h)
+        assert np.allclose(jac[:, :, j], fd, atol=1e-5), beamline.dof_names[j]
+
+
 def test_a_damped_step_lands_on_a_linear_problems_answer():
     rng = np.random.default_rng(1)
     jac = rng.normal(size=(3, 4, 12))
