@@ -60,8 +60,8 @@ class TrainConfig:
     randomize: str | None = None  # a domain-randomisation spec (YAML): every episode another machine
     camera_scale: float = 1.0  # train with a camera this many times wider and higher (docs/agents.md)
     her_ratio: float = 0.8
-    lr_anneal_from: int | None = None  # from this transition on, both learning rates fall linearly ...
-    lr_anneal_to: float = 0.1  # ... to this fraction of theirs at total_steps (None above: constant)
+    lr_anneal_from: int | None = None  # None: constant learning rates; else from this transition on both
+    lr_anneal_to: float = 0.1  # fall linearly to this fraction of theirs at total_steps (learning_rate_factor)
     buffer_episodes: int = 20_000
     learning_starts: int = 2_000  # transitions collected before the first update
     updates_per_step: float = 0.4  # gradient updates per collected transition (the paper: 20 per 50-step episode)
