@@ -132,7 +132,9 @@ class ModelAligner:
         self.restarts, self.restart_spread = restarts, restart_spread
         self.rng = np.random.default_rng(seed)
         self.sensor = np.array([model.detector.width, model.detector.height]) / 2
-        self.camera = model  # the model with its real sensor: spots on the edge read as the camera reads them
+        # each trace of the unbounded model is read twice: through the real camera ((width, height) mm; a spot on
+        # its edge reads as the camera reads it) and unbounded (None)
+        self.cameras = [(model.detector.width, model.detector.height), None]
         self.model = unbounded_sensor(model)
 
     def reset(self, task: AlignmentTask, dofs, states, targets) -> None:
@@ -164,8 +166,7 @@ class ModelAligner:
     def _read(self, q: torch.Tensor):
         """The model's reading at q (m, D) and where it has one: the camera's near the sensor's edge where
         it sees the beam, else the unbounded trace (one trace read both ways; differentiable in q)."""
-        sensors = [(self.camera.detector.width, self.camera.detector.height), None]
-        (seen, seen_valid), (s, valid) = self.model.state_on_sensors(q, sensors, n_rays=self.n_rays)
+        (seen, seen_valid), (s, valid) = self.model.state_on_sensors(q, self.cameras, n_rays=self.n_rays)
         use = torch.as_tensor(self._near_edge(s.detach().cpu().numpy()), device=s.device) & seen_valid
         return torch.where(use[:, None], seen, s), valid
 
