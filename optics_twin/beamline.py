@@ -29,8 +29,8 @@ from optics_twin.schema import (
     ReadoutSpec,
     read_beamline,
 )
-from optics_twin.source import GaussianBeam, PointSource, Source
-from optics_twin.surfaces import Cylinder, Paraboloid, Plane, Sphere, Surface
+from optics_twin.source import source_from_spec
+from optics_twin.surfaces import SURFACE_TYPES
 from optics_twin.tracer import DetectorPlane, Mirror, TraceResult, trace
 
 _MAX_RAYS_PER_CHUNK = 2**21  # configurations x rays traced in one call; bounds memory to ~1 GB
@@ -67,22 +67,6 @@ class Spot:
     result: TraceResult
 
 
-def _surface(spec) -> Surface:
-    if spec.type == "plane":
-        return Plane()
-    if spec.type == "concave":
-        return Sphere(radius=spec.radius)
-    if spec.type == "cylindrical":
-        return Cylinder(radius=spec.radius, axis=spec.axis)
-    return Paraboloid(focal_length=spec.focal_length)
-
-
-def _source(spec) -> Source:
-    if spec.type == "gaussian":
-        return GaussianBeam(spec.position, spec.direction, spec.waist, spec.divergence)
-    return PointSource(spec.position, spec.direction, spec.half_angle, spec.profile, spec.core_diameter)
-
-
 class Beamline:
     """A traceable beamline. Build it with :func:`load`; see the module docstring for conventions."""
 
@@ -92,11 +76,11 @@ class Beamline:
         self.name = spec.name
         self.sha256 = physics_hash(spec)
         self.file_sha256 = hashlib.sha256(file_bytes).hexdigest()
-        self.source = _source(spec.source)
+        self.source = source_from_spec(spec.source)
         self.mirrors = [
             Mirror(
                 name=e.name,
-                surface=_surface(e),
+                surface=SURFACE_TYPES[e.type].from_spec(e),
                 aperture=(
                     CircularAperture(e.aperture.diameter, e.aperture.center)
                     if isinstance(e.aperture, CircularApertureSpec)

@@ -12,202 +12,71 @@ Units: lengths mm, angles degrees, everywhere in the file.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Union
 
 import yaml
-from pydantic import (
-    BaseModel,
-    ConfigDict,
-    Discriminator,
-    Field,
-    Tag,
-    ValidationError,
-    field_validator,
-)
+from pydantic import Field, ValidationError, field_validator
 
-DOF_NAMES = ("x", "y", "z", "tilt_x", "tilt_y", "tilt_z")
-DofName = Literal["x", "y", "z", "tilt_x", "tilt_y", "tilt_z"]
-MAX_LENGTH = 1e6  # mm: no beamline on this planet is longer than a kilometre
-MAX_APERTURE = 1e4  # mm
-MAX_TRANSLATION_RANGE = 1e3  # mm of motor travel
-MAX_TILT_RANGE = 90.0  # degrees of motor travel
-MAX_RAYS = 2**20
+from optics_twin.errors import BeamlineError
+from optics_twin.source import SOURCE_TYPES
+from optics_twin.spec import (
+    DOF_NAMES,
+    MAX_APERTURE,
+    MAX_RAYS,
+    MAX_TILT_RANGE,
+    MAX_TRANSLATION_RANGE,
+    CircularApertureSpec,
+    DofRange,
+    MotionSpec,
+    Number,
+    PoseSpec,
+    PositiveLength,
+    RectangularApertureSpec,
+)
+from optics_twin.spec import Strict as _Strict
+from optics_twin.surfaces import SURFACE_TYPES
+
 MAX_FILE_BYTES = 1_000_000
 MAX_NESTING = 20
-# numbers must be written as numbers: strict refuses "1.0" (a quoted string) and true/false
-Finite = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-MAX_LENGTH, le=MAX_LENGTH)]
-PositiveLength = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False, le=MAX_LENGTH)]
-ApertureLength = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False, le=MAX_APERTURE)]
-Vector3 = tuple[Finite, Finite, Finite]
-Vector2 = tuple[Finite, Finite]
 
-
-class BeamlineError(ValueError):
-    """A beamline file that cannot be used; the message names the file, the element and the field."""
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class PoseSpec(_Strict):
-    """Nominal position (mm) and tilts (degrees; x, then new y, then new z) of an element."""
-
-    x: Finite = 0.0
-    y: Finite = 0.0
-    z: Finite = 0.0
-    tilt_x: Finite = 0.0
-    tilt_y: Finite = 0.0
-    tilt_z: Finite = 0.0
-
-    def as_tuple(self) -> tuple[float, ...]:
-        return tuple(getattr(self, name) for name in DOF_NAMES)
-
-
-class DofRange(_Strict):
-    """An adjustable degree of freedom: offsets from nominal in ``range`` (mm or degrees)."""
-
-    range: Vector2
-    step: PositiveLength | None = None  # largest move per agent action, same unit; default (high - low) / 2
-
-    @field_validator("range")
-    @classmethod
-    def _ordered(cls, value):
-        low, high = value
-        if not low < high:
-            raise ValueError(f"range [{low}, {high}] is inverted or empty: the low end must be below the high end")
-        if not low <= 0 <= high:
-            raise ValueError(f"range [{low}, {high}] must contain 0 (the nominal pose)")
-        return value
-
-
-def _dof_range(value: Any) -> Any:
-    """Accept ``[low, high]`` as shorthand for ``{range: [low, high]}``."""
-    if isinstance(value, list | tuple):
-        return {"range": value}
-    return value
-
-
-class CircularApertureSpec(_Strict):
-    diameter: ApertureLength
-    center: Vector2 = (0.0, 0.0)
-
-
-class RectangularApertureSpec(_Strict):
-    width: ApertureLength
-    height: ApertureLength
-    center: Vector2 = (0.0, 0.0)
-
-
-def _aperture_kind(value: Any) -> str:
-    if isinstance(value, dict) and "diameter" in value:
-        return "circle"
-    return "rectangle"
-
-
-ApertureSpec = Annotated[
-    Annotated[CircularApertureSpec, Tag("circle")] | Annotated[RectangularApertureSpec, Tag("rectangle")],
-    Discriminator(_aperture_kind),
+__all__ = [  # the file format's names, wherever they are defined
+    "DOF_NAMES",
+    "MAX_APERTURE",
+    "MAX_RAYS",
+    "BeamlineError",
+    "BeamlineSpec",
+    "CircularApertureSpec",
+    "DetectorSpec",
+    "DofRange",
+    "ElementSpec",
+    "MotionSpec",
+    "PoseSpec",
+    "ReadoutSpec",
+    "RectangularApertureSpec",
+    "SourceSpec",
+    "parse_beamline",
+    "read_beamline",
 ]
 
 
-Row6 = tuple[Finite, Finite, Finite, Finite, Finite, Finite]
+def _element_union():
+    specs = tuple(cls.spec for cls in SURFACE_TYPES.values())
+    return Annotated[Union[specs], Field(discriminator="type")]  # noqa: UP007 (a union built from the registry)
 
 
-class MotionSpec(_Strict):
-    """How an element's motor DOFs move it: ``pose offset = matrix @ [dx, dy, dz, dtilt_x, dtilt_y, dtilt_z]``.
-
-    Rows are the pose numbers that change (x, y, z in mm; tilt_x, tilt_y, tilt_z in degrees), columns
-    the DOF offsets the motors are set to (same order and units). The identity (the default) means each
-    motor moves exactly its own pose number. Columns of DOFs the element does not adjust are unused.
-    """
-
-    matrix: tuple[Row6, Row6, Row6, Row6, Row6, Row6]
-
-    @classmethod
-    def identity(cls) -> MotionSpec:
-        return cls(matrix=tuple(tuple(1.0 if r == c else 0.0 for c in range(6)) for r in range(6)))
-
-    def is_identity(self) -> bool:
-        return self.matrix == MotionSpec.identity().matrix
+ElementSpec = _element_union()
+ELEMENT_TYPES = tuple(SURFACE_TYPES)
 
 
-class _ElementBase(_Strict):
-    name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")]
-    pose: PoseSpec = PoseSpec()
-    along_beam: PositiveLength | None = None  # mm from the previous element along the chief ray (pose x, y, z add)
-    aperture: ApertureSpec
-    facing: Literal["+z", "-z"] = "+z"
-    adjust: dict[DofName, DofRange] | None = None
-    fixed: bool | None = None
-    motion: MotionSpec | None = None  # default: the identity (each motor moves its own pose number)
-
-    @field_validator("adjust", mode="before")
-    @classmethod
-    def _shorthand(cls, value):
-        if isinstance(value, dict):
-            return {k: _dof_range(v) for k, v in value.items()}
-        return value
+def _source_union():
+    specs = tuple(cls.spec for cls in SOURCE_TYPES.values())
+    return Annotated[Union[specs], Field(discriminator="type")]  # noqa: UP007 (a union built from the registry)
 
 
-class PlaneSpec(_ElementBase):
-    type: Literal["plane"]
+SourceSpec = _source_union()
 
 
-class ConcaveSpec(_ElementBase):
-    type: Literal["concave"]
-    radius: PositiveLength
-
-
-class CylindricalSpec(_ElementBase):
-    type: Literal["cylindrical"]
-    radius: PositiveLength
-    axis: Literal["x", "y"]
-
-
-class CollimatingSpec(_ElementBase):
-    type: Literal["collimating"]
-    focal_length: PositiveLength
-
-
-ElementSpec = Annotated[PlaneSpec | ConcaveSpec | CylindricalSpec | CollimatingSpec, Field(discriminator="type")]
-ELEMENT_TYPES = ("plane", "concave", "cylindrical", "collimating")
-
-
-def _nonzero_direction(value):
-    if sum(v * v for v in value) < 1e-18:
-        raise ValueError(f"direction {list(value)} has zero length: give the way the beam leaves the source")
-    return value
-
-
-class GaussianSourceSpec(_Strict):
-    type: Literal["gaussian"]
-    position: Vector3 = (0.0, 0.0, 0.0)
-    direction: Vector3 = (0.0, 0.0, 1.0)
-    waist: ApertureLength
-    divergence: Annotated[float, Field(strict=True, ge=0, lt=90, allow_inf_nan=False)]
-
-    _direction = field_validator("direction")(classmethod(lambda cls, v: _nonzero_direction(v)))
-
-
-HalfAngle = Annotated[float, Field(strict=True, gt=0, lt=90, allow_inf_nan=False)]
-
-
-class PointSourceSpec(_Strict):
-    type: Literal["point"]
-    position: Vector3 = (0.0, 0.0, 0.0)
-    direction: Vector3 = (0.0, 0.0, 1.0)
-    half_angle: HalfAngle | tuple[HalfAngle, HalfAngle]  # degrees; a pair makes an elliptical cone
-    profile: Literal["gaussian", "uniform"] = "gaussian"
-    core_diameter: Annotated[float, Field(strict=True, ge=0, le=MAX_APERTURE, allow_inf_nan=False)] = 0.0
-
-    _direction = field_validator("direction")(classmethod(lambda cls, v: _nonzero_direction(v)))
-
-
-SourceSpec = Annotated[GaussianSourceSpec | PointSourceSpec, Field(discriminator="type")]
-
-
-Vector4 = tuple[Finite, Finite, Finite, Finite]
+Vector4 = tuple[Number, Number, Number, Number]
 
 
 class ReadoutSpec(_Strict):
@@ -265,7 +134,7 @@ class BeamlineSpec(_Strict):
     calibration: dict[str, Any] | None = None  # provenance written by optics_twin.calibrate; not read by the physics
 
 
-_TAGS = set(ELEMENT_TYPES) | {"circle", "rectangle", "gaussian", "point"}
+_TAGS = set(ELEMENT_TYPES) | {"circle", "rectangle"} | set(SOURCE_TYPES)
 
 
 def _where(raw: dict, loc: tuple) -> tuple[str, str]:

@@ -1,6 +1,6 @@
 """Light sources: where rays start and which way they go, sampled deterministically or with a seed.
 
-Two sources cover the paper's beamlines:
+Three kinds of source, each a YAML ``type`` registered in :data:`SOURCE_TYPES` with its fields:
 
 * :class:`GaussianBeam`, a laser. Its rays sample the Gaussian beam's phase space at the waist:
   transverse positions with standard deviation w0 / 2 and ray angles with standard deviation
@@ -10,6 +10,10 @@ Two sources cover the paper's beamlines:
   tracer reports is the beam's 1/e^2 radius.
 * :class:`PointSource`, a point or fibre emitter with a cone of directions (uniform in solid angle,
   or Gaussian with the cone half-angle as its 1/e^2 half-angle), optionally from a round core.
+* :class:`SynchrotronSource`, an undulator or bending-magnet source as a source calculation gives it:
+  Gaussian in position and in angle, with separate RMS size and divergence horizontally and vertically
+  (the figures a user copies from SPECTRA or xrt's GeometricSource: ``dx``, ``dz``, ``dxprime``,
+  ``dzprime``), independent (no correlation between position and angle at the source point).
 
 Sampling is deterministic by default: a scrambled Sobol' sequence with a fixed scramble, mapped
 through the inverse normal CDF, so the same beamline gives the same rays and the same state bit for
@@ -22,14 +26,67 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from typing import Annotated, ClassVar, Literal
 
 import numpy as np
 import torch
+from pydantic import Field, field_validator
 from scipy.special import ndtri
 from scipy.stats import qmc
 
+from optics_twin.spec import MAX_APERTURE, AngleUnits, ApertureLength, LengthUnits, Strict, Vector3
+
 _QMC_SCRAMBLE_SEED = 20240517  # fixed, so deterministic sampling is the same everywhere
+
+
+def _nonzero_direction(value):
+    if sum(v * v for v in value) < 1e-18:
+        raise ValueError(f"direction {list(value)} has zero length: give the way the beam leaves the source")
+    return value
+
+
+HalfAngle = Annotated[float, AngleUnits, Field(strict=True, gt=0, lt=90, allow_inf_nan=False)]
+SmallAngle = Annotated[float, AngleUnits, Field(strict=True, ge=0, lt=90, allow_inf_nan=False)]
+SourceSize = Annotated[float, LengthUnits, Field(strict=True, ge=0, le=MAX_APERTURE, allow_inf_nan=False)]
+
+
+class _SourceSpec(Strict):
+    position: Vector3 = (0.0, 0.0, 0.0)
+    direction: Vector3 = (0.0, 0.0, 1.0)
+
+    _direction = field_validator("direction")(classmethod(lambda cls, v: _nonzero_direction(v)))
+
+
+class GaussianSourceSpec(_SourceSpec):
+    type: Literal["gaussian"]
+    waist: ApertureLength
+    divergence: SmallAngle
+
+
+class PointSourceSpec(_SourceSpec):
+    type: Literal["point"]
+    half_angle: HalfAngle | tuple[HalfAngle, HalfAngle]  # degrees; a pair makes an elliptical cone
+    profile: Literal["gaussian", "uniform"] = "gaussian"
+    core_diameter: SourceSize = 0.0
+
+
+class SynchrotronSourceSpec(_SourceSpec):
+    type: Literal["synchrotron"]
+    size: tuple[SourceSize, SourceSize]  # RMS (1 sigma) [horizontal, vertical], mm or with a unit ("12 um")
+    divergence: tuple[SmallAngle, SmallAngle]  # RMS [horizontal, vertical], degrees or with a unit ("5 urad")
+    up: Vector3 = (0.0, 1.0, 0.0)  # the vertical; must not be along the beam
+
+    @field_validator("up")
+    @classmethod
+    def _not_along(cls, value, info):
+        direction = np.asarray(info.data.get("direction", (0.0, 0.0, 1.0)), float)
+        up = np.asarray(value, float)
+        if np.linalg.norm(up) < 1e-9:
+            raise ValueError(f"up {list(value)} has zero length: give the vertical direction")
+        if np.linalg.norm(np.cross(up / np.linalg.norm(up), direction / np.linalg.norm(direction))) < 1e-6:
+            raise ValueError(f"up {list(value)} is along the beam: it must say which way is vertical across it")
+        return value
 
 
 def uniform_samples(n: int, dim: int, seed: int | None = None) -> np.ndarray:
@@ -73,6 +130,7 @@ class GaussianBeam:
     direction: tuple[float, float, float]
     waist: float
     divergence: float
+    spec: ClassVar[type] = GaussianSourceSpec
 
     def rays(self, n: int, seed: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``n`` ray origins and unit directions, each ``(n, 3)`` (mm, global frame)."""
@@ -100,6 +158,7 @@ class PointSource:
     half_angle: float | tuple[float, float]
     profile: str = "gaussian"
     core_diameter: float = 0.0
+    spec: ClassVar[type] = PointSourceSpec
 
     def rays(self, n: int, seed: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``n`` ray origins and unit directions, each ``(n, 3)`` (mm, global frame)."""
@@ -127,7 +186,53 @@ class PointSource:
         return origins, directions
 
 
-Source = GaussianBeam | PointSource
+@dataclass(frozen=True)
+class SynchrotronSource:
+    """An undulator or bending-magnet source at ``position`` (mm) emitting along ``direction``.
+
+    ``size`` is the RMS (one sigma) source size ``(horizontal, vertical)`` in mm and ``divergence`` the
+    RMS angular spread ``(horizontal, vertical)`` in degrees, each Gaussian and independent. ``up`` is the
+    vertical: the vertical axis is ``up`` made square to the beam, the horizontal one ``vertical x
+    direction`` (for a beam along +z with y up, horizontal is +x). As in xrt's GeometricSource, the two
+    angles are the direction cosines along the horizontal and vertical axes.
+    """
+
+    position: tuple[float, float, float]
+    direction: tuple[float, float, float]
+    size: tuple[float, float]
+    divergence: tuple[float, float]
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    spec: ClassVar[type] = SynchrotronSourceSpec
+
+    def frame(self) -> np.ndarray:
+        """``(e_h, e_v, e3)`` as rows: horizontal, vertical, along the beam (unit vectors, global)."""
+        e3 = np.asarray(self.direction, float) / np.linalg.norm(self.direction)
+        up = np.asarray(self.up, float)
+        e_v = up - (up @ e3) * e3
+        e_v /= np.linalg.norm(e_v)
+        return np.stack([np.cross(e_v, e3), e_v, e3])
+
+    def rays(self, n: int, seed: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``n`` ray origins and unit directions, each ``(n, 3)`` (mm, global frame)."""
+        g = ndtri(uniform_samples(n, 4, seed))
+        frame = self.frame()
+        (sx, sy), (ax, ay) = self.size, np.radians(self.divergence)
+        origins = np.asarray(self.position, float) + (sx * g[:, 0:1]) * frame[0] + (sy * g[:, 1:2]) * frame[1]
+        a, c = ax * g[:, 2], ay * g[:, 3]
+        along = np.sqrt(np.clip(1.0 - a * a - c * c, 0.0, None))
+        return origins, a[:, None] * frame[0] + c[:, None] * frame[1] + along[:, None] * frame[2]
+
+
+Source = GaussianBeam | PointSource | SynchrotronSource
+
+SOURCE_TYPES: dict[str, type] = {"gaussian": GaussianBeam, "point": PointSource, "synchrotron": SynchrotronSource}
+"""Source classes keyed by the beamline YAML's source ``type``; each has its ``spec``."""
+
+
+def source_from_spec(spec) -> Source:
+    """The source a validated source spec describes."""
+    cls = SOURCE_TYPES[spec.type]
+    return cls(**{f.name: getattr(spec, f.name) for f in fields(cls)})
 
 
 def _up_vector(direction) -> np.ndarray:
@@ -145,6 +250,15 @@ def _torch_frame(direction: torch.Tensor, up: np.ndarray) -> torch.Tensor:
     return torch.stack([e1, torch.linalg.cross(e3, e1, dim=-1), e3], dim=1)
 
 
+def _torch_vertical_frame(direction: torch.Tensor, up) -> torch.Tensor:
+    """:meth:`SynchrotronSource.frame` in torch for directions (B, 3): frames (B, 3, 3), rows e_h, e_v, e3."""
+    e3 = direction / torch.linalg.norm(direction, dim=-1, keepdim=True)
+    up_t = torch.as_tensor(np.asarray(up, float), dtype=direction.dtype, device=direction.device).expand_as(e3)
+    e_v = up_t - (up_t * e3).sum(-1, keepdim=True) * e3
+    e_v = e_v / torch.linalg.norm(e_v, dim=-1, keepdim=True)
+    return torch.stack([torch.linalg.cross(e_v, e3, dim=-1), e_v, e3], dim=1)
+
+
 def _torch_directions(frame: torch.Tensor, ax: torch.Tensor, ay: torch.Tensor) -> torch.Tensor:
     """Unit directions (B, N, 3) at angles ``ax``, ``ay`` (B, N) radians from e3 towards e1 and e2."""
     local = torch.stack([torch.tan(ax), torch.tan(ay), torch.ones_like(ax)], dim=-1)
@@ -159,17 +273,16 @@ def differentiable_rays(
     The same samples and formulas as ``source.rays(n, seed)`` (agreeing to rounding), but any of the
     source's fields may be given as a torch tensor in ``overrides`` (``position`` (3,) mm, ``direction``
     (3,), ``waist`` mm, ``divergence`` deg for a :class:`GaussianBeam`; ``half_angle`` (2,) deg and
-    ``core_diameter`` mm for a :class:`PointSource`), and gradients flow to them: what calibrating a
+    ``core_diameter`` mm for a :class:`PointSource`; ``size`` (2,) mm and ``divergence`` (2,) deg for a
+    :class:`SynchrotronSource`), and gradients flow to them: what calibrating a
     source needs. Overrides with a leading batch dimension B (``position`` (B, 3), ``waist`` (B,), ...)
     give every configuration its own source and rays of shape (B, 3, n); otherwise they are (3, n). The
     transverse frame's helper axis is the one of the source's own direction, so a small change of
     direction moves the frame smoothly.
     """
     up = _up_vector(source.direction)
-    batched = any(
-        isinstance(v, torch.Tensor) and v.ndim == (1 if k in ("waist", "divergence", "core_diameter") else 2)
-        for k, v in overrides.items()
-    )
+    scalars = () if isinstance(source, SynchrotronSource) else ("waist", "divergence", "core_diameter")
+    batched = any(isinstance(v, torch.Tensor) and v.ndim == (1 if k in scalars else 2) for k, v in overrides.items())
 
     def value(name, default, vector: bool) -> torch.Tensor:
         v = overrides.get(name, default)
@@ -177,9 +290,26 @@ def differentiable_rays(
         return v.reshape(-1, v.shape[-1]) if vector else v.reshape(-1, 1)  # (B or 1, k) / (B or 1, 1)
 
     position = value("position", source.position, True)[:, None, :]  # (B, 1, 3)
-    frame = _torch_frame(value("direction", source.direction, True), up)  # (B, 3, 3)
+    if isinstance(source, SynchrotronSource):
+        frame = _torch_vertical_frame(value("direction", source.direction, True), source.up)
+    else:
+        frame = _torch_frame(value("direction", source.direction, True), up)  # (B, 3, 3)
     u_np = uniform_samples(n, 4, seed)
-    if isinstance(source, GaussianBeam):
+    if isinstance(source, SynchrotronSource):
+        g = torch.as_tensor(ndtri(u_np), dtype=dtype, device=device)
+        size = value("size", source.size, True)  # (B or 1, 2) mm
+        angle = torch.deg2rad(value("divergence", source.divergence, True))
+        origins = (
+            position
+            + (size[:, 0:1] * g[:, 0])[..., None] * frame[:, None, 0]
+            + (size[:, 1:2] * g[:, 1])[..., None] * frame[:, None, 1]
+        )
+        a, c = angle[:, 0:1] * g[:, 2], angle[:, 1:2] * g[:, 3]
+        along = torch.sqrt(torch.clamp(1.0 - a * a - c * c, min=0.0))
+        directions = (
+            a[..., None] * frame[:, None, 0] + c[..., None] * frame[:, None, 1] + along[..., None] * frame[:, None, 2]
+        )
+    elif isinstance(source, GaussianBeam):
         g = torch.as_tensor(ndtri(u_np), dtype=dtype, device=device)
         sigma_r = 0.5 * value("waist", source.waist, False)  # (B, 1)
         sigma_a = 0.5 * torch.deg2rad(value("divergence", source.divergence, False))

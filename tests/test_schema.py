@@ -18,7 +18,7 @@ def system1_raw():
 
 
 def break_type(raw):
-    raw["elements"][1]["type"] = "toroidal"
+    raw["elements"][1]["type"] = "hyperbolic"
 
 
 def break_radius(raw):
@@ -42,7 +42,7 @@ def break_duplicate(raw):
 
 
 CASES = {
-    "unknown type": (break_type, "m1", "type", "unknown type 'toroidal'"),
+    "unknown type": (break_type, "m1", "type", "unknown type 'hyperbolic'"),
     "missing radius": (break_radius, "m1", "radius", "missing"),
     "negative aperture": (break_aperture, "m2", "aperture.diameter", "greater than 0"),
     "inverted range": (break_range, "m1", "adjust.tilt_x.range", "inverted"),

@@ -22,7 +22,7 @@ come from autograd. ``to_spec(theta)`` writes the fitted numbers back into an or
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
@@ -31,7 +31,6 @@ from optics_twin.beamline import Beamline
 from optics_twin.ellipse import spot_stats
 from optics_twin.pose import POSE_FIELDS
 from optics_twin.source import GaussianBeam, differentiable_rays, transverse_frame
-from optics_twin.surfaces import Cylinder, Paraboloid, Sphere
 from optics_twin.tracer import Mirror, trace
 
 GROUPS = ("poses", "detector", "surfaces", "source", "motion", "readout")
@@ -108,10 +107,8 @@ class CalibrationModel:
             sigma, unit = _pose_sigma(field, w)
             self._add("detector", f"pose.{bl.detector.name}.{field}", unit, sigma)
         for mirror in bl.mirrors:
-            if isinstance(mirror.surface, Sphere | Cylinder):
-                self._add("surfaces", f"surface.{mirror.name}.radius", "mm", w.relative, log=True)
-            elif isinstance(mirror.surface, Paraboloid):
-                self._add("surfaces", f"surface.{mirror.name}.focal_length", "mm", w.relative, log=True)
+            for field in mirror.surface.shape_fields:
+                self._add("surfaces", f"surface.{mirror.name}.{field}", "mm", w.relative, log=True)
         for axis in "xyz":
             self._add("source", f"source.position.{axis}", "mm", w.translation)
         for axis in ("e1", "e2"):
@@ -218,12 +215,11 @@ class CalibrationModel:
             ),
             dim=1,
         )
-        surfaces = {}
-        for m in bl.mirrors:
-            if isinstance(m.surface, Sphere | Cylinder):
-                surfaces[m.name] = value(f"surface.{m.name}.radius", m.surface.radius)
-            elif isinstance(m.surface, Paraboloid):
-                surfaces[m.name] = value(f"surface.{m.name}.focal_length", m.surface.focal_length)
+        surfaces = {
+            m.name: {field: value(f"surface.{m.name}.{field}", v) for field, v in m.surface.shape().items()}
+            for m in bl.mirrors
+            if m.surface.shape_fields
+        }
         src = bl.source
         frame = torch.as_tensor(transverse_frame(src.direction), dtype=theta.dtype)
         position = stack(value(f"source.position.{a}", src.position[i]) for i, a in enumerate("xyz"))
@@ -276,7 +272,7 @@ class CalibrationModel:
         detector_pose = parts["detector_pose"].expand(n, 6)
         per_config = theta.ndim == 2
         mirrors = [
-            self._mirror(m, parts["surfaces"][m.name] if per_config else parts["surfaces"][m.name][0])
+            self._mirror(m, {f: v if per_config else v[0] for f, v in parts["surfaces"][m.name].items()})
             if m.name in parts["surfaces"]
             else m
             for m in bl.mirrors
@@ -295,15 +291,8 @@ class CalibrationModel:
         return answers
 
     @staticmethod
-    def _mirror(mirror: Mirror, value) -> Mirror:
-        surface = mirror.surface
-        if isinstance(surface, Sphere):
-            surface = Sphere(radius=value)
-        elif isinstance(surface, Cylinder):
-            surface = Cylinder(radius=value, axis=surface.axis)
-        elif isinstance(surface, Paraboloid):
-            surface = Paraboloid(focal_length=value)
-        return Mirror(mirror.name, surface, mirror.aperture, mirror.facing)
+    def _mirror(mirror: Mirror, values: dict) -> Mirror:
+        return replace(mirror, surface=mirror.surface.with_shape(**values))
 
     # --- theta -> a beamline file ---------------------------------------------------------------------
     def to_spec_dict(self, theta) -> dict:
@@ -315,7 +304,7 @@ class CalibrationModel:
             "mirror_poses": parts["mirror_poses"][0],
             "detector_pose": parts["detector_pose"][0],
             "motion": parts["motion"][0],
-            "surfaces": {k: v[0] for k, v in parts["surfaces"].items()},
+            "surfaces": {k: {f: v[0] for f, v in fields.items()} for k, fields in parts["surfaces"].items()},
             "source": {k: v[0] for k, v in parts["source"].items()},
             "readout": tuple(v[0] for v in parts["readout"]),
         }
@@ -325,9 +314,8 @@ class CalibrationModel:
             element["pose"] = {f: float(parts["mirror_poses"][k, j]) for j, f in enumerate(POSE_FIELDS)}
             element.pop("along_beam", None)  # the poses written are global
             name = element["name"]
-            if name in parts["surfaces"]:
-                key = "radius" if element["type"] in ("concave", "cylindrical") else "focal_length"
-                element[key] = float(parts["surfaces"][name])
+            for field, value in parts["surfaces"].get(name, {}).items():
+                element[field] = float(value)
             if element.get("adjust"):
                 matrix = parts["motion"][k].numpy()
                 if not np.array_equal(matrix, np.eye(6)):
