@@ -138,7 +138,7 @@ def trace(
         rotation, origin = _face_frame(mirror_poses[:, k], mirror.facing)
         o_local = to_local(o, rotation, origin)
         d_local = vectors_to_local(d, rotation)
-        t, hit = mirror.surface.intersect(o_local, d_local)
+        t, hit = mirror.surface.intersect(o_local, d_local, mirror.aperture.contains)
         p = o_local + t[:, None] * d_local
         n = mirror.surface.normal(p)
         d_dot_n = _dot(d_local, n)

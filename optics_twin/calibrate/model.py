@@ -107,7 +107,7 @@ class CalibrationModel:
             sigma, unit = _pose_sigma(field, w)
             self._add("detector", f"pose.{bl.detector.name}.{field}", unit, sigma)
         for mirror in bl.mirrors:
-            for field in mirror.surface.shape_fields:
+            for field in mirror.surface.shape():
                 self._add("surfaces", f"surface.{mirror.name}.{field}", "mm", w.relative, log=True)
         for axis in "xyz":
             self._add("source", f"source.position.{axis}", "mm", w.translation)

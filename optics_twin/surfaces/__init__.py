@@ -8,6 +8,21 @@ A mirror's measured or generated height errors wrap any of them (:mod:`optics_tw
 """
 
 from optics_twin.surfaces.base import SURFACE_TYPES, Surface, _dot, register
+from optics_twin.surfaces.conic import Ellipsoid, EllipticCylinder, Paraboloidal
 from optics_twin.surfaces.quadric import Cylinder, Paraboloid, Plane, Sphere
+from optics_twin.surfaces.toroid import Toroid
 
-__all__ = ["SURFACE_TYPES", "Cylinder", "Paraboloid", "Plane", "Sphere", "Surface", "_dot", "register"]
+__all__ = [
+    "SURFACE_TYPES",
+    "Cylinder",
+    "Ellipsoid",
+    "EllipticCylinder",
+    "Paraboloid",
+    "Paraboloidal",
+    "Plane",
+    "Sphere",
+    "Surface",
+    "Toroid",
+    "_dot",
+    "register",
+]

@@ -63,12 +63,23 @@ def _quadratic_roots(a: torch.Tensor | float, b: torch.Tensor, c: torch.Tensor):
     return t_small, t_large, real & q_nonzero, real & a_pos
 
 
-def _nearest_forward(t0, candidates):
-    """Pick, per ray, the smallest total distance ``t0 + t`` > 0 among ``(t, ok)`` candidates."""
+def _nearest_forward(t0, candidates, p=None, d=None, inside=None):
+    """Pick, per ray, the smallest total distance ``t0 + t`` > 0 among two ``(t, ok)`` candidates.
+
+    With ``inside`` (the element's aperture test on local x, y, mm) a root on the mirror beats one beyond
+    its edge, whichever is nearer: at grazing incidence a ray meets the surface's continuation outside
+    the mirror first (from behind) and the mirror itself further on. ``p`` and ``d`` are the rays the
+    candidates' ``t`` are measured along.
+    """
     (t_a, ok_a), (t_b, ok_b) = candidates
+    if inside is not None:
+        in_a = inside(p[:, 0] + t_a * d[:, 0], p[:, 1] + t_a * d[:, 1])
+        in_b = inside(p[:, 0] + t_b * d[:, 0], p[:, 1] + t_b * d[:, 1])
     t_a, t_b = t0 + t_a, t0 + t_b
     ok_a, ok_b = ok_a & (t_a > 0), ok_b & (t_b > 0)
     take_b = ok_b & (~ok_a | (t_b < t_a))
+    if inside is not None:
+        take_b = torch.where(ok_a & ok_b & (in_a != in_b), in_b, take_b)
     best = torch.where(take_b, t_b, t_a)
     ok = ok_a | ok_b
     return torch.where(ok, best, 0.0), ok
@@ -107,8 +118,11 @@ class Surface:
         """Surface height z (mm) above the vertex plane at local (x, y) (mm); numpy or torch."""
         raise NotImplementedError
 
-    def intersect(self, o: torch.Tensor, d: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Distance ``t`` (mm) along unit directions ``d`` from origins ``o`` to the surface, and a hit mask."""
+    def intersect(self, o: torch.Tensor, d: torch.Tensor, inside=None) -> tuple[torch.Tensor, torch.Tensor]:
+        """Distance ``t`` (mm) along unit directions ``d`` from origins ``o`` to the surface, and a hit mask.
+
+        ``inside(x, y)``: the element's aperture test (local mm), to prefer a root on the mirror over
+        one on the surface's continuation beyond its edge where a ray meets both."""
         raise NotImplementedError
 
     def normal(self, p: torch.Tensor) -> torch.Tensor:

@@ -58,7 +58,7 @@ class Plane(Surface):
     def sag(self, x, y):
         return x * 0.0
 
-    def intersect(self, o, d):
+    def intersect(self, o, d, inside=None):
         _, t0 = _shift_to_vertex_plane(o, d)
         hit = (d[:, 2].abs() >= 1e-12) & (t0 > 0)
         return torch.where(hit, t0, 0.0), hit
@@ -86,12 +86,12 @@ class Sphere(Surface):
         sqrt = torch.sqrt if isinstance(r2, torch.Tensor) else np.sqrt
         return r2 / (self.radius + sqrt(self.radius**2 - r2))
 
-    def intersect(self, o, d):
+    def intersect(self, o, d, inside=None):
         p, t0 = _shift_to_vertex_plane(o, d)
         R = _per_config(self.radius, 2)
         b = _dot(d, p) - R * d[:, 2]
         c = _dot(p, p) - 2.0 * R * p[:, 2]
-        return _nearest_forward(t0, _vertex_side(p, d, 1.0, b, c, R))  # a = |d|^2 = 1
+        return _nearest_forward(t0, _vertex_side(p, d, 1.0, b, c, R), p, d, inside)  # a = |d|^2 = 1
 
     def normal(self, p):
         n = p * (-1.0 / _per_config(self.radius, 3))  # (centre - p) / R with the centre at (0, 0, R)
@@ -122,13 +122,13 @@ class Cylinder(Surface):
         sqrt = torch.sqrt if isinstance(u, torch.Tensor) else np.sqrt
         return u * u / (self.radius + sqrt(self.radius**2 - u * u))
 
-    def intersect(self, o, d):
+    def intersect(self, o, d, inside=None):
         p, t0 = _shift_to_vertex_plane(o, d)
         R, k = _per_config(self.radius, 2), self._curved
         a = d[:, k] ** 2 + d[:, 2] ** 2
         b = d[:, k] * p[:, k] + d[:, 2] * (p[:, 2] - R)
         c = p[:, k] ** 2 + p[:, 2] ** 2 - 2.0 * R * p[:, 2]
-        return _nearest_forward(t0, _vertex_side(p, d, a, b, c, R))
+        return _nearest_forward(t0, _vertex_side(p, d, a, b, c, R), p, d, inside)
 
     def normal(self, p):
         k = self._curved
@@ -155,14 +155,14 @@ class Paraboloid(Surface):
     def sag(self, x, y):
         return (x * x + y * y) / (4.0 * self.focal_length)
 
-    def intersect(self, o, d):
+    def intersect(self, o, d, inside=None):
         p, t0 = _shift_to_vertex_plane(o, d)
         f = _per_config(self.focal_length, 2)
         a = d[:, 0] ** 2 + d[:, 1] ** 2
         b = d[:, 0] * p[:, 0] + d[:, 1] * p[:, 1] - 2.0 * f * d[:, 2]
         c = p[:, 0] ** 2 + p[:, 1] ** 2 - 4.0 * f * p[:, 2]
         t_small, t_large, ok_small, ok_large = _quadratic_roots(a, b, c)
-        return _nearest_forward(t0, [(t_small, ok_small), (t_large, ok_large)])
+        return _nearest_forward(t0, [(t_small, ok_small), (t_large, ok_large)], p, d, inside)
 
     def normal(self, p):
         f = _per_config(self.focal_length, 2)
