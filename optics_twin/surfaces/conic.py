@@ -149,9 +149,7 @@ class _Quadric(Surface):
         t_small, t_large, ok_small, ok_large = _quadratic_roots(a, b, c)  # a >= 0: A is positive semidefinite
         face_small = self._on_face(p + t_small[:, None] * d, A)
         face_large = self._on_face(p + t_large[:, None] * d, A)
-        return _nearest_forward(
-            t0, [(t_small, ok_small & face_small), (t_large, ok_large & face_large)], p, d, inside
-        )
+        return _nearest_forward(t0, [(t_small, ok_small & face_small), (t_large, ok_large & face_large)], p, d, inside)
 
     @staticmethod
     def _on_face(x: torch.Tensor, A: torch.Tensor) -> torch.Tensor:
