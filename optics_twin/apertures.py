@@ -11,6 +11,11 @@ from dataclasses import dataclass
 import torch
 
 
+def _per_config(value):
+    """A size as given, or a (B,) tensor (one per configuration: a slit's gap as a DOF) as (B, 1)."""
+    return value[:, None] if isinstance(value, torch.Tensor) and value.ndim == 1 else value
+
+
 @dataclass(frozen=True)
 class CircularAperture:
     """A round clear aperture of ``diameter`` (mm) centred at local ``center`` (x, y) (mm)."""
@@ -31,7 +36,9 @@ class CircularAperture:
 
 @dataclass(frozen=True)
 class RectangularAperture:
-    """A rectangular clear aperture ``width`` x ``height`` (mm, along local x and y), centred at ``center``."""
+    """A rectangular clear aperture ``width`` x ``height`` (mm, along local x and y), centred at ``center``.
+
+    ``width`` and ``height`` may be (B,) tensors, one per configuration (a slit's gaps as DOFs)."""
 
     width: float
     height: float
@@ -39,7 +46,8 @@ class RectangularAperture:
 
     def contains(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
         """Mask of points (mm) inside the aperture."""
-        return ((x - self.center[0]).abs() <= 0.5 * self.width) & ((y - self.center[1]).abs() <= 0.5 * self.height)
+        width, height = _per_config(self.width), _per_config(self.height)
+        return ((x - self.center[0]).abs() <= 0.5 * width) & ((y - self.center[1]).abs() <= 0.5 * height)
 
     @property
     def half_extent(self) -> tuple[float, float]:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +20,7 @@ import torch
 
 from optics_twin.apertures import CircularAperture, RectangularAperture
 from optics_twin.ellipse import SpotStats, spot_stats
-from optics_twin.pose import POSE_FIELDS
+from optics_twin.pose import POSE_FIELDS, grazing_frame, local_motion_matrix, square_frame, tilts_from_rotation
 from optics_twin.schema import (
     BeamlineError,
     BeamlineSpec,
@@ -41,7 +41,9 @@ class Dof:
     """One adjustable degree of freedom: ``field`` of element ``element`` may move within [low, high].
 
     ``low``, ``high`` and ``step`` (the largest move of one agent action) are offsets from nominal in
-    ``unit`` ("mm" for x, y, z; "deg" for tilts).
+    ``unit`` ("mm" for x, y, z and for shape DOFs; "deg" for tilts). A *shape* DOF moves a number of the
+    element's shape rather than its pose: a bender's radius (``m1.R``), an ellipse's image distance
+    (``m1.q``), a slit's gap (``s1.width``).
     """
 
     name: str
@@ -51,10 +53,15 @@ class Dof:
     low: float
     high: float
     step: float
+    nominal: float = 0.0  # the value at offset 0 (mm or degrees): the file's pose or shape number
 
     @property
     def unit(self) -> str:
         return "deg" if self.field.startswith("tilt") else "mm"
+
+    @property
+    def is_shape(self) -> bool:
+        return self.field not in POSE_FIELDS
 
 
 @dataclass
@@ -98,23 +105,44 @@ class Beamline:
         )
         self.nominal_poses = np.array([e.pose.as_tuple() for e in spec.elements], dtype=float)
         self.detector_pose = np.array(spec.detector.pose.as_tuple(), dtype=float)
-        self._place_along_beam()
+        self.motion_local = [False] * len(self.mirrors)
+        self._place_by_beam()
         self.n_rays = spec.rays
         self.dofs: list[Dof] = []
         for k, e in enumerate(spec.elements):
-            for field in POSE_FIELDS:  # canonical order within an element, whatever the YAML's order
+            for field in (*POSE_FIELDS, *type(e).shape_dofs):  # canonical order, whatever the YAML's order
                 if e.adjust and field in e.adjust:
                     r = e.adjust[field]
                     step = r.step if r.step is not None else (r.range[1] - r.range[0]) / 2.0
-                    self.dofs.append(Dof(f"{e.name}.{field}", e.name, k, field, r.range[0], r.range[1], step))
+                    nominal = (
+                        e.shape_value(field)
+                        if field not in POSE_FIELDS
+                        else self.nominal_poses[k, POSE_FIELDS.index(field)]
+                    )
+                    self.dofs.append(
+                        Dof(f"{e.name}.{field}", e.name, k, field, r.range[0], r.range[1], step, float(nominal))
+                    )
         # the motion model: DOF j moves the pose numbers of its element along column j of the
         # element's motion matrix (the identity unless the file says otherwise)
         self.motion = np.array(
-            [np.array((e.motion or MotionSpec.identity()).matrix, dtype=float) for e in spec.elements]
+            [
+                local_motion_matrix(self.nominal_poses[k, 3:])
+                if self.motion_local[k]
+                else np.array((e.motion or MotionSpec.identity()).matrix, dtype=float)
+                for k, e in enumerate(spec.elements)
+            ]
         )
         self._selection = np.zeros((len(self.dofs), len(self.mirrors) + 1, 6))
         for j, dof in enumerate(self.dofs):
-            self._selection[j, dof.element_index, :] = self.motion[dof.element_index][:, POSE_FIELDS.index(dof.field)]
+            if not dof.is_shape:
+                self._selection[j, dof.element_index, :] = self.motion[dof.element_index][
+                    :, POSE_FIELDS.index(dof.field)
+                ]
+        self._shape_dofs = [
+            (j, d.element_index, d.field, spec.elements[d.element_index].shape_target(d.field))
+            for j, d in enumerate(self.dofs)
+            if d.is_shape
+        ]
         readout = spec.detector.readout or ReadoutSpec()
         self.readout_scale = np.array(readout.scale, dtype=float)
         self.readout_offset = np.array(readout.offset, dtype=float)
@@ -147,26 +175,63 @@ class Beamline:
         point, leaving = result.leaving
         return point[0, :, 0].numpy(), leaving[0, :, 0].numpy(), lost if 0 <= lost < upto else -1
 
-    def _place_along_beam(self) -> None:
-        """Put each element with ``along_beam`` that far along the chief ray leaving the one before it
-        (its pose's x, y, z add to that point; its tilts stay as written, in the global frame)."""
+    def _place_by_beam(self) -> None:
+        """Place and orient elements from the source's chief ray, in beam order, tracing it once.
+
+        ``along_beam``: the element's origin goes that far along the chief ray leaving the element before
+        it (its pose's x, y, z add to that point). ``grazing``: its tilts make the arriving chief ray meet
+        it at that angle and leave towards the given side. ``square_to_beam``: its tilts put it square to
+        the arriving ray. ``motion: local``: its motors move it along and about its own axes. One
+        single-element trace per element: linear in their number."""
         specs = [*self.spec.elements, self.spec.detector]
         names = self.element_names
+        point = np.array(self.spec.source.position, dtype=float)
+        direction = np.array(self.spec.source.direction, dtype=float)
+        direction /= np.linalg.norm(direction)
+        lost = -1
         for k, element in enumerate(specs):
-            if element.along_beam is None:
-                continue
-            point, direction, lost = self._chief_ray(k)
-            if lost >= 0:
-                where = "detector" if k == len(self.mirrors) else f"element {element.name!r}"
-                raise BeamlineError(
-                    f"{self.path}: {where}, field 'along_beam': the source's chief ray is lost at "
-                    f"{names[lost]!r} before it, so there is no beam to place it along"
-                )
-            position = point + element.along_beam * direction
-            if k == len(self.mirrors):
-                self.detector_pose[:3] += position
-            else:
-                self.nominal_poses[k, :3] += position
+            where = "detector" if k == len(self.mirrors) else f"element {element.name!r}"
+            pose = self.detector_pose if k == len(self.mirrors) else self.nominal_poses[k]
+            orient = getattr(element, "grazing", None), element.square_to_beam
+            for field, given in (
+                ("along_beam", element.along_beam),
+                ("grazing", orient[0]),
+                ("square_to_beam", orient[1]),
+            ):
+                if given is not None and lost >= 0:
+                    raise BeamlineError(
+                        f"{self.path}: {where}, field '{field}': the source's chief ray is lost at "
+                        f"{names[lost]!r} before it, so there is no beam to place it by"
+                    )
+            if element.along_beam is not None:
+                pose[:3] += point + element.along_beam * direction
+            try:
+                if orient[0] is not None:
+                    pose[3:] = tilts_from_rotation(grazing_frame(direction, orient[0].towards, orient[0].angle))
+                elif orient[1] is not None:
+                    pose[3:] = tilts_from_rotation(square_frame(direction, orient[1].up))
+            except ValueError as error:
+                field = "grazing.towards" if orient[0] is not None else "square_to_beam.up"
+                raise BeamlineError(f"{self.path}: {where}, field '{field}': {error}") from None
+            if k < len(self.mirrors) and getattr(element, "motion", None) == "local":
+                self.motion_local[k] = True
+            if k < len(self.mirrors) and lost < 0:
+                point, direction, missed = self._through(k, point, direction)
+                lost = k if missed else -1
+
+    def _through(self, k: int, point: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+        """The chief ray (point and direction, global, mm) after element ``k`` at its nominal pose, and
+        whether the element lost it."""
+        result = trace(
+            [self.mirrors[k]],
+            self.detector,
+            torch.as_tensor(point, dtype=torch.float64)[:, None],
+            torch.as_tensor(direction, dtype=torch.float64)[:, None],
+            torch.as_tensor(self.nominal_poses[None, k : k + 1], dtype=torch.float64),
+            torch.zeros(1, 6, dtype=torch.float64),
+        )
+        leaving_point, leaving = result.leaving
+        return leaving_point[0, :, 0].numpy(), leaving[0, :, 0].numpy(), int(result.lost_at[0, 0]) == 0
 
     def beam_directions(self) -> np.ndarray:
         """The chief ray's direction arriving at each mirror and at the detector (K + 1, 3), global,
@@ -329,7 +394,24 @@ class Beamline:
             batch = max(batch, offsets.shape[0])
         origins, directions = self.rays(n_rays, seed, dtype, device)
         mirror_poses, detector_pose = self.poses(dofs_t, offsets, batch, dtype, device)
-        return trace(self.mirrors, self.detector, origins, directions, mirror_poses, detector_pose, paths)
+        mirrors = self.mirrors_at(dofs_t)
+        return trace(mirrors, self.detector, origins, directions, mirror_poses, detector_pose, paths)
+
+    def mirrors_at(self, dofs: torch.Tensor | None, mirrors: list[Mirror] | None = None) -> list[Mirror]:
+        """The elements with the shape DOFs of ``dofs`` (B, D) applied: each bender's number or slit gap
+        becomes a (B,) tensor, nominal + offset (mm). ``mirrors``: the elements to start from (default the
+        file's; calibration passes its fitted ones). Pose DOFs are not applied here (see :meth:`poses`)."""
+        mirrors = list(self.mirrors if mirrors is None else mirrors)
+        if dofs is None or not self._shape_dofs:
+            return mirrors
+        for j, k, field, target in self._shape_dofs:
+            m = mirrors[k]
+            if target == "aperture":
+                m = replace(m, aperture=replace(m.aperture, **{field: getattr(m.aperture, field) + dofs[:, j]}))
+            else:
+                m = replace(m, surface=m.surface.with_shape(**{field: getattr(m.surface, field) + dofs[:, j]}))
+            mirrors[k] = m
+        return mirrors
 
     def spot(self, dofs=None, **kwargs) -> Spot:
         """Trace and reduce to the spot: state, ellipse, ray counts and losses per element.
@@ -348,20 +430,41 @@ class Beamline:
         stats.state = self.reported(stats.state, stats.valid, dofs)
         return stats
 
-    def state(self, dofs, *, n_rays: int | None = None, seed: int | None = None, dtype=torch.float64, device=None):
+    def state(
+        self,
+        dofs,
+        *,
+        n_rays: int | None = None,
+        seed: int | None = None,
+        dtype=torch.float64,
+        device=None,
+        flux: bool = False,
+    ):
         """Spot states for a batch of DOF vectors: the twin's answer.
 
         Args:
             dofs: (n, D) offsets from nominal in :attr:`dof_names` order (mm, degrees); numpy or torch.
                 A torch input keeps the autograd graph, so gradients of the state reach the DOFs.
+            flux: also return the flux, the fraction of launched rays that reach the sensor (0-1), as a
+                fifth column (it is given for lost beams too: how little arrived).
         Returns:
-            ``(states, valid)``: (n, 4) ``[cx, cy, a, b]`` in mm on the detector, and (n,) bool, False
-            where the beam is lost (those rows are zero). numpy in, numpy out; torch in, torch out.
+            ``(states, valid)``: (n, 4) ``[cx, cy, a, b]`` in mm on the detector (n, 5 with ``flux``), and
+            (n,) bool, False where the beam is lost (those rows' first four columns are zero). numpy in,
+            numpy out; torch in, torch out.
         """
-        return self.state_on_sensors(dofs, [None], n_rays=n_rays, seed=seed, dtype=dtype, device=device)[0]
+        answers = self.state_on_sensors(dofs, [None], n_rays=n_rays, seed=seed, dtype=dtype, device=device, flux=flux)
+        return answers[0]
 
     def state_on_sensors(
-        self, dofs, sensors, *, n_rays: int | None = None, seed: int | None = None, dtype=torch.float64, device=None
+        self,
+        dofs,
+        sensors,
+        *,
+        n_rays: int | None = None,
+        seed: int | None = None,
+        dtype=torch.float64,
+        device=None,
+        flux: bool = False,
     ) -> list:
         """:meth:`state` as several cameras read it, for one trace: e.g. the real sensor inside the wider
         camera of :meth:`with_wider_camera`, where a spot it cuts still reads as the real camera reads it.
@@ -370,6 +473,7 @@ class Beamline:
             dofs: as in :meth:`state` (mm, degrees).
             sensors: per camera, its ``(width, height)`` in mm, centred where this file's detector is and
                 no larger than it, or None for the file's own detector.
+            flux: as in :meth:`state`, per camera.
         Returns:
             one ``(states, valid)`` per sensor, as :meth:`state` returns them.
         """
@@ -377,14 +481,17 @@ class Beamline:
         for sensor in sensors:
             self.check_sensor(sensor)
 
+        width = 5 if flux else 4
+
         def traced(piece: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
             result = self.trace(piece, n_rays=n, seed=seed, dtype=dtype, device=device)
             stats = [self.read(result, piece, sensor) for sensor in sensors]
-            return torch.cat([s.state for s in stats], dim=-1), torch.stack([s.valid for s in stats], dim=-1)
+            columns = [torch.cat([s.state, (s.arrived / n)[:, None]], -1) if flux else s.state for s in stats]
+            return torch.cat(columns, dim=-1), torch.stack([s.valid for s in stats], dim=-1)
 
         piece = max(1, _MAX_RAYS_PER_CHUNK // n)
-        states, valid = self.states_in_pieces(dofs, traced, piece, dtype, device, cameras=len(sensors))
-        answers = [(states[..., 4 * k : 4 * k + 4], valid[..., k]) for k in range(len(sensors))]
+        states, valid = self.states_in_pieces(dofs, traced, piece, dtype, device, cameras=len(sensors), width=width)
+        answers = [(states[..., width * k : width * (k + 1)], valid[..., k]) for k in range(len(sensors))]
         if isinstance(states, np.ndarray):
             answers = [(s.copy(), v.copy()) for s, v in answers]
         return answers
@@ -409,7 +516,7 @@ class Beamline:
             )
 
     def states_in_pieces(
-        self, dofs, states_of, piece: int, dtype=torch.float64, device=None, cameras: int | None = None
+        self, dofs, states_of, piece: int, dtype=torch.float64, device=None, cameras: int | None = None, width: int = 4
     ):
         """:meth:`state`'s handling of its input and output around ``states_of``, a function from a
         (b, D) DOF tensor (mm, degrees; b <= ``piece``) to reported ``(states (b, 4) mm, valid (b,))``
@@ -419,7 +526,7 @@ class Beamline:
         single = np.ndim(dofs) == 1
         dofs_t = self._as_dofs(dofs, dtype, device)
         if dofs_t.shape[0] == 0:  # an empty batch has an empty answer
-            states_t = dofs_t.new_zeros((0, 4 * (cameras or 1)))
+            states_t = dofs_t.new_zeros((0, width * (cameras or 1)))
             valid_t = torch.zeros((0,) if cameras is None else (0, cameras), dtype=torch.bool, device=dofs_t.device)
             return (states_t, valid_t) if as_torch else (states_t.cpu().numpy(), valid_t.cpu().numpy())
         answers = [states_of(dofs_t[start : start + piece]) for start in range(0, dofs_t.shape[0], piece)]
@@ -465,19 +572,24 @@ class Beamline:
         return f"Beamline({self.name!r}, {len(self.mirrors)} mirrors, {len(self.dofs)} DOFs, path={self.path!r})"
 
 
+_LATE_ELEMENT_FIELDS = ("along_beam", "grazing", "square_to_beam", "slope_error")
+_LATE_DETECTOR_FIELDS = ("facing", "along_beam", "square_to_beam")
+
+
 def physics_hash(spec: BeamlineSpec) -> str:
     """SHA-256 of what the physics reads: the validated model without its name, description and
     calibration notes, so editing a comment or the description keeps agents and surrogates valid."""
     exclude = {"name": True, "description": True, "calibration": True}
     # fields added later hash, when unset, as files written before they existed
-    detector = {f: True for f in ("facing", "along_beam") if getattr(spec.detector, f) is None}
+    detector = {f: True for f in _LATE_DETECTOR_FIELDS if getattr(spec.detector, f) is None}
     if spec.detector.readout is not None and spec.detector.readout.dof_slopes is None:
         detector["readout"] = {"dof_slopes": True}
     if detector:
         exclude["detector"] = detector
-    unset = {k for k, e in enumerate(spec.elements) if e.along_beam is None}
+    unset = {k: {f for f in _LATE_ELEMENT_FIELDS if getattr(e, f, 0) is None} for k, e in enumerate(spec.elements)}
+    unset = {k: fields for k, fields in unset.items() if fields}
     if unset:
-        exclude["elements"] = {k: {"along_beam"} for k in unset}
+        exclude["elements"] = unset
     model = spec.model_dump(mode="json", exclude=exclude, warnings=False)
     return hashlib.sha256(json.dumps(model, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 

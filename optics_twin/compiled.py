@@ -24,6 +24,7 @@ import torch
 
 from optics_twin.beamline import Beamline
 from optics_twin.ellipse import spot_stats
+from optics_twin.errors import BeamlineError
 from optics_twin.tracer import trace
 
 _RAYS_PER_CALL = 2**16
@@ -56,6 +57,11 @@ class CompiledStates:
     ):
         if not buckets or any(b < 1 for b in buckets) or list(buckets) != sorted(set(buckets)):
             raise ValueError(f"buckets must be distinct positive batch sizes in ascending order, got {buckets}")
+        if any(d.is_shape for d in beamline.dofs):
+            raise BeamlineError(
+                f"{beamline.path}: the compiled tracer moves poses only; this beamline has shape DOFs "
+                f"({', '.join(d.name for d in beamline.dofs if d.is_shape)}): use Beamline.state"
+            )
         self.beamline = beamline
         self.n_rays = n_rays or beamline.n_rays
         self.seed = seed

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import torch
 
 POSE_FIELDS = ("x", "y", "z", "tilt_x", "tilt_y", "tilt_z")
@@ -84,3 +85,71 @@ def vectors_to_local(vectors: torch.Tensor, rotation: torch.Tensor) -> torch.Ten
 def vectors_to_global(vectors: torch.Tensor, rotation: torch.Tensor) -> torch.Tensor:
     """Local direction vectors ``(B, 3, N)`` back into the global frame (rotation only)."""
     return _rotate(rotation, vectors)
+
+
+def tilts_from_rotation(rotation) -> tuple[float, float, float]:
+    """The tilts (degrees) of a local-to-global rotation (3, 3): ``R = Rx(a) @ Ry(b) @ Rz(c)``.
+
+    ``b = asin(R[0, 2])``, ``a = atan2(-R[1, 2], R[2, 2])``, ``c = atan2(-R[0, 1], R[0, 0])``; exact to
+    rounding for ``|b| < 90``. numpy in, floats out.
+    """
+    r = np.asarray(rotation, dtype=float)
+    b = math.asin(max(-1.0, min(1.0, r[0, 2])))
+    a = math.atan2(-r[1, 2], r[2, 2])
+    c = math.atan2(-r[0, 1], r[0, 0])
+    return math.degrees(a), math.degrees(b), math.degrees(c)
+
+
+def grazing_frame(arriving, towards, angle_deg: float):
+    """The face frame (columns x, y, z: sagittal, meridional, normal) of a mirror the beam ``arriving``
+    (a direction) meets at grazing ``angle_deg`` and leaves deflected by twice that towards ``towards``.
+
+    With d the arriving direction and u ``towards`` made square to it: normal n = cos(t) u - sin(t) d,
+    meridional y = cos(t) d + sin(t) u (along the mirror, downstream), sagittal x = y x n. Raises
+    ``ValueError`` if ``towards`` is along the beam.
+    """
+    d = np.asarray(arriving, float) / np.linalg.norm(arriving)
+    u = np.asarray(towards, float)
+    u = u - (u @ d) * d
+    if np.linalg.norm(u) < 1e-9:
+        raise ValueError(f"'towards' {list(towards)} is along the beam: it must say to which side it is deflected")
+    u /= np.linalg.norm(u)
+    t = math.radians(angle_deg)
+    n = math.cos(t) * u - math.sin(t) * d
+    y = math.cos(t) * d + math.sin(t) * u
+    return np.stack([np.cross(y, n), y, n], axis=1)
+
+
+def square_frame(arriving, up):
+    """The frame (columns x, y, z) of an element square to the beam ``arriving``: z against the beam
+    (light meets its +z side), y along ``up`` made square to the beam, x = y x z. ``ValueError`` if
+    ``up`` is along the beam."""
+    d = np.asarray(arriving, float) / np.linalg.norm(arriving)
+    y = np.asarray(up, float)
+    y = y - (y @ d) * d
+    if np.linalg.norm(y) < 1e-9:
+        raise ValueError(f"'up' {list(up)} is along the beam: it must say which way is up across it")
+    y /= np.linalg.norm(y)
+    z = -d
+    return np.stack([np.cross(y, z), y, z], axis=1)
+
+
+def local_motion_matrix(tilts_deg) -> np.ndarray:
+    """The motion matrix (6, 6) of motors that move an element along and about its own axes, at its
+    nominal tilts (degrees): translations ``R @ [dx, dy, dz]`` (R its rotation), rotations the Jacobian of
+    the tilts under ``R @ Rx(da) @ Ry(db) @ Rz(dc)`` at zero (degrees per degree), from central
+    differences of 1e-4 degrees. Linear in the DOFs: exact for translations, and for rotations to second
+    order in the DOF (an error of about (DOF in rad)^2 / cos(tilt_y): 1e-8 rad for 0.1 mrad at 45 deg)."""
+    tilts = torch.as_tensor(np.asarray(tilts_deg, float), dtype=torch.float64)
+    rotation = rotation_matrix(tilts).numpy()
+    matrix = np.zeros((6, 6))
+    matrix[:3, :3] = rotation
+    h = 1e-4
+    for j in range(3):
+        step = np.zeros(3)
+        step[j] = h
+        ahead = rotation @ rotation_matrix(torch.as_tensor(step)).numpy()
+        behind = rotation @ rotation_matrix(torch.as_tensor(-step)).numpy()
+        delta = np.array(tilts_from_rotation(ahead)) - np.array(tilts_from_rotation(behind))
+        matrix[3:, 3 + j] = ((delta + 180.0) % 360.0 - 180.0) / (2 * h)  # a wrap of atan2 is not a turn
+    return matrix

@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 
 from optics_twin.beamline import Beamline
-from optics_twin.pose import POSE_FIELDS
 from optics_twin.schema import BeamlineError
 
 CONVENTIONS = ("offsets", "absolute")
@@ -35,7 +34,7 @@ def nominal_dof_values(beamline: Beamline) -> np.ndarray:
     motor_zero = (beamline.spec.calibration or {}).get("motor_zero")
     if isinstance(motor_zero, dict) and all(d.name in motor_zero for d in beamline.dofs):
         return np.array([float(motor_zero[d.name]) for d in beamline.dofs])
-    return np.array([beamline.nominal_poses[d.element_index, POSE_FIELDS.index(d.field)] for d in beamline.dofs])
+    return np.array([d.nominal for d in beamline.dofs])
 
 
 def load_dataset(path: str | Path, beamline: Beamline, convention: str = "offsets"):

@@ -32,6 +32,7 @@ from optics_twin.spec import (
     PoseSpec,
     PositiveLength,
     RectangularApertureSpec,
+    SquareToBeamSpec,
 )
 from optics_twin.spec import Strict as _Strict
 from optics_twin.surfaces import SURFACE_TYPES
@@ -120,6 +121,7 @@ class DetectorSpec(_Strict):
         | None
     ) = None
     facing: Literal["+z", "-z"] | None = None  # the sensitive side; None: light counts from either side
+    square_to_beam: SquareToBeamSpec | None = None  # tilts from the arriving chief ray (pose tilts must be 0)
     min_arrived_fraction: Annotated[float, Field(strict=True, gt=0, le=1)] = 0.05
     readout: ReadoutSpec | None = None  # default: the traced state as it is
 
@@ -194,16 +196,45 @@ def _check_cross_fields(path: str, spec: BeamlineSpec) -> None:
         elif element.fixed is False and not element.adjust:
             problems.append(f"{where}, field 'fixed': 'fixed: false' needs the adjustable DOFs ('adjust')")
         for name, dof in (element.adjust or {}).items():
+            if name in type(element).shape_dofs:
+                why = element.check_shape_range(name, *dof.range)
+                if why:
+                    problems.append(f"{where}, field 'adjust.{name}.range': {list(dof.range)}: {why}")
+                continue
             limit, unit = (MAX_TILT_RANGE, "degrees") if name.startswith("tilt") else (MAX_TRANSLATION_RANGE, "mm")
             if max(abs(v) for v in dof.range) > limit:
                 problems.append(
                     f"{where}, field 'adjust.{name}.range': {list(dof.range)} is beyond any motor's travel "
                     f"(at most +-{limit:g} {unit})"
                 )
+        problems += _orientation_problems(where, element)
         if element.motion is not None and not element.adjust:
             problems.append(f"{where}, field 'motion': a motion model needs adjustable DOFs ('adjust')")
+    problems += _orientation_problems(f"{path}: detector", spec.detector)
     if problems:
         raise BeamlineError("\n".join(problems))
+
+
+def _orientation_problems(where: str, element) -> list[str]:
+    """An orientation taken from the beam (``grazing``, ``square_to_beam``) replaces the pose's tilts."""
+    grazing, square = getattr(element, "grazing", None), element.square_to_beam
+    given = [name for name, value in (("grazing", grazing), ("square_to_beam", square)) if value is not None]
+    if not given:
+        return []
+    problems = []
+    if len(given) == 2:
+        problems.append(f"{where}, field 'square_to_beam': give 'grazing' or 'square_to_beam', not both")
+    tilts = [f for f in ("tilt_x", "tilt_y", "tilt_z") if getattr(element.pose, f) != 0]
+    if tilts:
+        problems.append(
+            f"{where}, field 'pose.{tilts[0]}': the tilts come from the beam ('{given[0]}'); leave the pose's "
+            "tilts at 0 (adjust them as DOFs instead)"
+        )
+    if grazing is not None and getattr(element, "type", None) == "slit":
+        problems.append(f"{where}, field 'grazing': a slit reflects nothing; use square_to_beam")
+    if grazing is not None and getattr(element, "facing", "+z") != "+z":
+        problems.append(f"{where}, field 'facing': a mirror oriented by 'grazing' faces the beam with its +z side")
+    return problems
 
 
 def parse_beamline(raw: Any, path: str = "<beamline>") -> BeamlineSpec:

@@ -150,6 +150,31 @@ Adjust = adjustable()
 ElementName = Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")]
 
 
+def _nonzero(value):
+    if sum(v * v for v in value) < 1e-18:
+        raise ValueError(f"{list(value)} has zero length: give a direction")
+    return value
+
+
+class GrazingSpec(Strict):
+    """Orient a mirror from the beam: the chief ray arriving meets it at ``angle`` (degrees or with a unit)
+    and leaves deflected by twice that towards ``towards`` (a global direction, e.g. up: [0, 1, 0])."""
+
+    angle: Annotated[float, AngleUnits, Field(strict=True, gt=0, lt=90, allow_inf_nan=False)]
+    towards: tuple[Number, Number, Number]
+
+    _towards = field_validator("towards")(classmethod(lambda cls, v: _nonzero(v)))
+
+
+class SquareToBeamSpec(Strict):
+    """Orient an element (a detector, a slit) square to the chief ray arriving: its local z against the
+    beam (light arrives on its +z side), its local y along ``up`` made square to the beam."""
+
+    up: tuple[Number, Number, Number] = (0.0, 1.0, 0.0)
+
+    _up = field_validator("up")(classmethod(lambda cls, v: _nonzero(v)))
+
+
 class ElementBase(Strict):
     """Fields every element has. A type adds its own and says which of them are DOFs (``shape_dofs``)."""
 
@@ -165,7 +190,10 @@ class ElementBase(Strict):
     facing: Literal["+z", "-z"] = "+z"
     adjust: Adjust = None  # a type with shape DOFs redeclares it with adjustable(*shape_dofs)
     fixed: bool | None = None
-    motion: MotionSpec | None = None  # default: the identity (each motor moves its own pose number)
+    # default: the identity (each motor moves its own pose number); "local": along and about the element's own axes
+    motion: MotionSpec | Literal["local"] | None = None
+    grazing: GrazingSpec | None = None  # the tilts from the arriving beam (pose tilts must then be 0)
+    square_to_beam: SquareToBeamSpec | None = None  # likewise, square to the beam
 
     @field_validator("adjust", mode="before")
     @classmethod
@@ -173,6 +201,10 @@ class ElementBase(Strict):
         if isinstance(value, dict):
             return {k: _with_units(k, _dof_range(v)) for k, v in value.items()}
         return value
+
+    def shape_target(self, field: str) -> str:
+        """What the shape DOF ``field`` changes: "surface" (a bender) or "aperture" (a slit's gap)."""
+        return "surface"
 
     def shape_value(self, field: str) -> float:
         """The nominal value (mm) of the shape DOF ``field``."""

@@ -1,8 +1,9 @@
 """The sequential ray tracer: source rays -> each mirror in order -> the detector plane.
 
 For every configuration in a batch and every ray: carry the ray into the element's face frame, find
-its exact analytic intersection with the surface, test the aperture and that it arrives on the
-reflective side, reflect it (d' = d - 2 (d . n) n) and carry it back to the global frame. A ray that
+its exact intersection with the surface, test the aperture and that it arrives on the reflective
+side, reflect it (d' = d - 2 (d . n) n) and carry it back to the global frame; a slit only tests its
+opening and passes the ray on unchanged. A ray that
 misses a surface, falls outside an aperture or reaches a mirror from behind is lost at that element;
 one that misses the detector area is lost at the detector. Lost rays are carried along with finite
 numbers so that nothing downstream sees a NaN, and they never count in the spot.
@@ -98,6 +99,7 @@ LOSS_REASONS = {
     3: "reached the back of the mirror",
     4: "missed the sensor",
     5: "reached the back of the sensor",
+    6: "blocked by the slit",
 }
 
 
@@ -140,22 +142,27 @@ def trace(
         d_local = vectors_to_local(d, rotation)
         t, hit = mirror.surface.intersect(o_local, d_local, mirror.aperture.contains)
         p = o_local + t[:, None] * d_local
-        n = mirror.surface.normal(p)
-        d_dot_n = _dot(d_local, n)
         inside = mirror.aperture.contains(p[:, 0], p[:, 1])
-        ok = hit & (d_dot_n < 0) & inside
+        if mirror.surface.reflects:
+            n = mirror.surface.normal(p)
+            d_dot_n = _dot(d_local, n)
+            ok = hit & (d_dot_n < 0) & inside
+            reason = torch.where(~hit, 1, torch.where(~inside, 2, 3))
+            d_new = vectors_to_global(d_local - 2.0 * d_dot_n[:, None] * n, rotation)
+        else:  # a slit: rays inside the opening pass unchanged
+            ok = hit & inside
+            reason = torch.where(~hit, 1, 6)
+            d_new = d
         lost_here = alive & ~ok
-        reason = torch.where(~hit, 1, torch.where(~inside, 2, 3))
         why = torch.where(lost_here, reason, why)
         lost_at = torch.where(lost_here, k, lost_at)
         reached = alive & hit
         alive = alive & ok
-        d_reflected = d_local - 2.0 * d_dot_n[:, None] * n
         o_new = to_global(p, rotation, origin)
         if points is not None:
             points.append(torch.where(reached[:, None], o_new, points[-1]))
         o = o_new
-        d = vectors_to_global(d_reflected, rotation)
+        d = d_new
 
     leaving = (o, d)
     rotation, origin = pose_to_frame(detector_pose)

@@ -124,7 +124,8 @@ class CalibrationModel:
                 self._add("source", "source.core_diameter", "mm", w.relative * 4, log=True)
         adjusted = {}
         for dof in bl.dofs:
-            adjusted.setdefault(dof.element, []).append(dof.field)
+            if not dof.is_shape:  # a bender or slit gap moves no pose: it has no motion column
+                adjusted.setdefault(dof.element, []).append(dof.field)
         for element, fields in adjusted.items():
             for column in fields:
                 for row in POSE_FIELDS:
@@ -263,12 +264,21 @@ class CalibrationModel:
         parts = self.physical_tensors(theta)
         n = dofs.shape[0]
         # pose offsets from the motors: DOF j moves its element along column j of its motion matrix
-        columns = torch.stack(
-            [parts["motion"][:, d.element_index, :, POSE_FIELDS.index(d.field)] for d in bl.dofs], dim=1
-        )  # (B, D, 6)
-        owner = torch.zeros(len(bl.dofs), len(bl.mirrors), dtype=theta.dtype)
-        owner[torch.arange(len(bl.dofs)), [d.element_index for d in bl.dofs]] = 1.0
-        mirror_poses = parts["mirror_poses"] + torch.einsum("bj,bjf,jk->bkf", dofs, columns, owner)
+        pose_dofs = [j for j, d in enumerate(bl.dofs) if not d.is_shape]
+        columns = (
+            torch.stack(
+                [
+                    parts["motion"][:, bl.dofs[j].element_index, :, POSE_FIELDS.index(bl.dofs[j].field)]
+                    for j in pose_dofs
+                ],
+                dim=1,
+            )
+            if pose_dofs
+            else parts["motion"].new_zeros(parts["motion"].shape[0], 0, 6)
+        )  # (B, D_pose, 6)
+        owner = torch.zeros(len(pose_dofs), len(bl.mirrors), dtype=theta.dtype)
+        owner[torch.arange(len(pose_dofs)), [bl.dofs[j].element_index for j in pose_dofs]] = 1.0
+        mirror_poses = parts["mirror_poses"] + torch.einsum("bj,bjf,jk->bkf", dofs[:, pose_dofs], columns, owner)
         detector_pose = parts["detector_pose"].expand(n, 6)
         per_config = theta.ndim == 2
         mirrors = [
@@ -277,6 +287,7 @@ class CalibrationModel:
             else m
             for m in bl.mirrors
         ]
+        mirrors = bl.mirrors_at(dofs, mirrors)  # benders and slit gaps, on top of the fitted shapes
         source = parts["source"] if per_config else {k: v[0] for k, v in parts["source"].items()}
         origins, directions = differentiable_rays(bl.source, self.n_rays, dtype=theta.dtype, **source)
         result = trace(mirrors, bl.detector, origins, directions, mirror_poses, detector_pose)

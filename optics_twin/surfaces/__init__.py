@@ -10,6 +10,7 @@ A mirror's measured or generated height errors wrap any of them (:mod:`optics_tw
 from optics_twin.surfaces.base import SURFACE_TYPES, Surface, _dot, register
 from optics_twin.surfaces.conic import Ellipsoid, EllipticCylinder, Paraboloidal
 from optics_twin.surfaces.quadric import Cylinder, Paraboloid, Plane, Sphere
+from optics_twin.surfaces.slit import Slit
 from optics_twin.surfaces.toroid import Toroid
 
 __all__ = [
@@ -20,6 +21,7 @@ __all__ = [
     "Paraboloid",
     "Paraboloidal",
     "Plane",
+    "Slit",
     "Sphere",
     "Surface",
     "Toroid",

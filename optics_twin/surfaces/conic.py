@@ -85,6 +85,7 @@ def ellipse_matrix(p, q, theta_deg: float, revolution: bool, dtype=torch.float64
     """
     p = torch.as_tensor(p, dtype=dtype, device=device).reshape(-1)
     q = torch.as_tensor(q, dtype=dtype, device=device).reshape(-1)
+    p, q = torch.broadcast_tensors(p, q)
     c, s = math.cos(math.radians(theta_deg)), math.sin(math.radians(theta_deg))
     a2 = 0.25 * (p + q) ** 2
     b2 = p * q * s * s

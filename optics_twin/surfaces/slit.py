@@ -1,0 +1,59 @@
+"""A slit: a rectangular opening in a plane that passes the rays inside it and blocks the rest.
+
+The opening is the element's ``aperture`` (``width`` x ``height`` along local x and y, centred at its
+``center``), in the plane z = 0 of the element's frame; light may cross it either way and nothing is
+reflected. Its blades are motors too: ``adjust`` may name ``width`` and ``height`` (the gaps, mm) beside
+the pose (``x`` and ``y`` move the opening's centre), so the beam can be cut and the cut moved; a pair of
+blades sits at ``centre -+ gap / 2``. Lengths are mm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar, Literal
+
+import torch
+from pydantic import model_validator
+
+from optics_twin.spec import ElementBase, RectangularApertureSpec, adjustable
+from optics_twin.surfaces.base import Surface, _shift_to_vertex_plane, register
+
+
+class SlitSpec(ElementBase):
+    shape_dofs: ClassVar[tuple[str, ...]] = ("width", "height")  # the gaps
+    adjust: adjustable("width", "height") = None
+    type: Literal["slit"]
+
+    @model_validator(mode="after")
+    def _rectangular(self):
+        if not isinstance(self.aperture, RectangularApertureSpec):
+            raise ValueError("a slit's aperture is its rectangular opening: give width and height, not a diameter")
+        return self
+
+    def shape_target(self, field: str) -> str:
+        return "aperture"
+
+    def shape_value(self, field: str) -> float:
+        return float(getattr(self.aperture, field))
+
+
+@register
+@dataclass(frozen=True)
+class Slit(Surface):
+    """The opening's plane z = 0, crossed from either side; the tracer passes rays unchanged."""
+
+    type_name: ClassVar[str] = "slit"
+    spec: ClassVar[type] = SlitSpec
+    reflects: ClassVar[bool] = False
+
+    def sag(self, x, y):
+        return x * 0.0
+
+    def intersect(self, o, d, inside=None):
+        _, t0 = _shift_to_vertex_plane(o, d)
+        hit = (d[:, 2].abs() >= 1e-12) & (t0 > 0)
+        return torch.where(hit, t0, 0.0), hit
+
+    def normal(self, p):
+        zero = torch.zeros_like(p[:, 0])
+        return torch.stack([zero, zero, zero + 1.0], dim=1)

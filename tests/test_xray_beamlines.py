@@ -1,0 +1,220 @@
+"""X-ray beamline files: orientation from the beam, benders, slits, flux, local motion, units, bad input.
+
+Checked against closed forms: a mirror oriented by ``grazing`` deflects the chief ray by twice its
+angle; a toroid's bender moves the meridional focus as 1/p + 1/q = 2 / (R sin theta) predicts; a slit
+passes the Gaussian fraction erf(w / (2 sqrt(2) sigma)) of a Gaussian beam; ``motion: local`` moves a
+mirror along its own normal and about its own sagittal axis.
+"""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+import yaml
+from scipy.special import erf
+
+import optics_twin
+from optics_twin.errors import BeamlineError
+from optics_twin.pose import rotation_matrix
+from optics_twin.schema import parse_beamline
+from tests.conftest import REPO
+
+KB = REPO / "beamlines" / "kb_synchrotron.yaml"
+BLOP = REPO / "beamlines" / "kb_blop.yaml"
+
+
+def build(raw, path="<test>"):
+    return optics_twin.Beamline(parse_beamline(raw, path), path)
+
+
+def single_toroid(R=400_000.0, theta_mrad=4.0, p=20_000.0, rays=4096):
+    """A point-like source, one toroid at grazing theta, a detector far behind it."""
+    return {
+        "name": "toroid",
+        "rays": rays,
+        "source": {
+            "type": "synchrotron",
+            "position": [0, 0, 0],
+            "direction": [0, 0, 1],
+            "size": ["0.1 um", "0.1 um"],
+            "divergence": ["1 urad", "1 urad"],  # a 5 mm footprint: paraxial
+        },
+        "elements": [
+            {
+                "name": "m1",
+                "type": "toroidal",
+                "R": R,
+                "r": 1e9,
+                "along_beam": p,
+                "grazing": {"angle": f"{theta_mrad} mrad", "towards": [0, 1, 0]},
+                "aperture": {"width": 20, "height": 300},
+                "adjust": {"R": [-0.5 * R, 0.5 * R]},
+            }
+        ],
+        "detector": {"along_beam": 5000, "square_to_beam": {}, "width": 50, "height": 50},
+    }
+
+
+def test_grazing_orientation_deflects_the_chief_ray_by_twice_the_angle():
+    beamline = optics_twin.load(KB)
+    directions = beamline.beam_directions()  # arriving at slit, m1, m2, camera
+    theta = 3e-3
+    assert math.acos(np.clip(directions[1] @ directions[2], -1, 1)) == pytest.approx(2 * theta, rel=1e-9)
+    assert math.acos(np.clip(directions[2] @ directions[3], -1, 1)) == pytest.approx(2 * theta, rel=1e-9)
+    assert directions[2][1] > 0 and directions[3][0] > directions[2][0]  # m1 deflects up, m2 towards +x
+    # the chief ray meets each mirror at its pole: the local origin, where p and q are measured from
+    result = beamline.trace(n_rays=16, paths=True)
+    source = torch.zeros(3, 1, dtype=torch.float64)
+    chief = optics_twin.tracer.trace(
+        beamline.mirrors,
+        beamline.detector,
+        source,
+        torch.tensor([[0.0], [0.0], [1.0]], dtype=torch.float64),
+        torch.as_tensor(beamline.nominal_poses[None]),
+        torch.as_tensor(beamline.detector_pose[None]),
+        record_paths=True,
+    )
+    assert result.arrived.any()
+    poles = chief.paths[0, 0, 1:4].numpy()
+    assert np.abs(poles - beamline.nominal_poses[:, :3]).max() < 1e-9
+    assert abs(chief.u[0, 0].item()) < 1e-9 and abs(chief.v[0, 0].item()) < 1e-9  # on the camera's centre
+
+
+def meridional_waist(beamline, dofs):
+    """Distance (mm) behind the mirror where the rays' vertical spread is smallest (least squares)."""
+    result = beamline.trace(torch.as_tensor(dofs, dtype=torch.float64)[None])
+    points, directions = result.leaving
+    pole = torch.as_tensor(beamline.nominal_poses[0, :3])
+    chief = torch.as_tensor(beamline.beam_directions()[1])
+    up = torch.linalg.cross(torch.tensor([1.0, 0.0, 0.0], dtype=torch.float64), chief)
+    along = (points[0].T - pole) @ chief
+    height = (points[0].T - pole) @ up
+    slope_h, slope_a = directions[0].T @ up, directions[0].T @ chief
+    # height at distance s along the chief ray: h + (s - along) * slope_h / slope_a
+    k = slope_h / slope_a
+    h0 = height - along * k
+    return float(-((h0 - h0.mean()) * (k - k.mean())).sum() / ((k - k.mean()) ** 2).sum())
+
+
+@pytest.mark.parametrize("offset", [-100_000.0, 0.0, 150_000.0])
+def test_a_toroid_bender_moves_the_focus_as_the_mirror_equation_says(offset):
+    p, theta, R = 20_000.0, 4e-3, 400_000.0
+    beamline = build(single_toroid(R=R, p=p))
+    bent = R + offset
+    q = 1.0 / (2.0 / (bent * math.sin(theta)) - 1.0 / p)
+    assert meridional_waist(beamline, [offset]) == pytest.approx(q, rel=2e-4)
+
+
+def test_a_slit_passes_the_gaussian_fraction_and_its_centre_moves_the_cut():
+    raw = yaml.safe_load(KB.read_text())
+    raw["rays"] = 16384
+    raw["elements"][0]["aperture"] = {"width": 1.0, "height": 50.0}  # cut horizontally only
+    raw["elements"][1]["aperture"] = {"width": 50, "height": 5000}  # mirrors catch everything passed
+    raw["elements"][2]["aperture"] = {"width": 50, "height": 5000}
+    raw["detector"].update(width=50, height=50)
+    beamline = build(raw)
+    sigma = math.hypot(0.1, 28_000 * 2e-5)  # the beam's RMS width at the slit (mm)
+    names = beamline.dof_names
+    dofs = np.zeros((3, len(names)))
+    dofs[1, names.index("slit.width")] = -0.5  # a 0.5 mm gap
+    dofs[2, names.index("slit.x")] = 0.4  # the 1 mm gap moved by 0.4 mm
+    states, valid = beamline.state(dofs, flux=True)
+    assert valid.all()
+    assert states[0, 4] == pytest.approx(erf(0.5 / (math.sqrt(2) * sigma)), abs=3e-3)
+    assert states[1, 4] == pytest.approx(erf(0.25 / (math.sqrt(2) * sigma)), abs=3e-3)
+    moved = 0.5 * (erf(0.9 / (math.sqrt(2) * sigma)) + erf(0.1 / (math.sqrt(2) * sigma)))
+    assert states[2, 4] == pytest.approx(moved, abs=3e-3)
+    assert abs(states[2, 0]) > 10 * abs(states[0, 0])  # the cut's centre moved the spot's centroid
+
+
+def test_flux_is_the_fraction_of_launched_rays_on_the_sensor():
+    beamline = optics_twin.load(KB)
+    states, valid = beamline.state(np.zeros((1, len(beamline.dofs))), flux=True)
+    spot = beamline.spot(np.zeros((1, len(beamline.dofs))))
+    assert states.shape == (1, 5)
+    assert states[0, 4] == pytest.approx(float(spot.stats.arrived[0]) / spot.launched)
+    plain, _ = beamline.state(np.zeros((1, len(beamline.dofs))))
+    assert np.array_equal(plain, states[:, :4])
+
+
+def test_local_motion_moves_a_mirror_along_and_about_its_own_axes():
+    beamline = optics_twin.load(KB)
+    names = beamline.dof_names
+    k = 1  # m1
+    nominal = torch.as_tensor(beamline.nominal_poses[k])
+    rotation = rotation_matrix(nominal[3:]).numpy()
+    dofs = np.zeros(len(names))
+    dofs[names.index("m1.z")] = 0.2
+    poses, _ = beamline.poses(torch.as_tensor(dofs)[None])
+    shift = (poses[0, k, :3] - nominal[:3]).numpy()
+    assert np.abs(shift - 0.2 * rotation[:, 2]).max() < 1e-12  # along the mirror's normal
+    pitch = 0.003  # degrees
+    dofs[:] = 0
+    dofs[names.index("m1.tilt_x")] = pitch
+    poses, _ = beamline.poses(torch.as_tensor(dofs)[None])
+    turned = rotation_matrix(poses[0, k, 3:]).numpy()
+    expected = rotation @ rotation_matrix(torch.tensor([pitch, 0.0, 0.0], dtype=torch.float64)).numpy()
+    assert np.abs(turned - expected).max() < 1e-9  # second order: (5e-5 rad)^2
+    assert (poses[0, k, :3] - nominal[:3]).abs().max().item() == 0.0
+
+
+def test_numbers_with_units_are_mm_and_degrees():
+    raw = single_toroid()
+    raw["elements"][0]["along_beam"] = "20 m"
+    raw["elements"][0]["R"] = "400 m"
+    a, b = build(raw), build(single_toroid())
+    assert a.sha256 == b.sha256
+    assert a.mirrors[0].surface.R == 400_000.0
+    raw["elements"][0]["grazing"]["angle"] = "0.2291831 deg"
+    assert build(raw).nominal_poses[0, 3] == pytest.approx(b.nominal_poses[0, 3], abs=1e-6)
+
+
+BAD = {
+    "toroid R <= 0": (lambda e: e.update(R=-5), "field 'R'", "greater than 0"),
+    "toroid r = 0": (lambda e: e.update(r=0), "field 'r'", "greater than 0"),
+    "grazing angle 0": (lambda e: e["grazing"].update(angle=0), "field 'grazing.angle'", "greater than 0"),
+    "a length for an angle": (lambda e: e["grazing"].update(angle="3 mm"), "grazing.angle", "unit of length"),
+    "unknown unit": (lambda e: e.update(R="3 parsecs"), "field 'R'", "unknown unit"),
+    "bender turns it convex": (lambda e: e.update(adjust={"R": [-500_000, 0]}), "adjust.R.range", "must stay > 0"),
+    "tilts with grazing": (lambda e: e.update(pose={"tilt_x": 1}), "pose.tilt_x", "tilts come from the beam"),
+    "towards along the beam": (lambda e: e["grazing"].update(towards=[0, 0, 1]), "grazing.towards", "along the beam"),
+    "unknown DOF": (lambda e: e.update(adjust={"q": [-1, 1]}), "adjust.q", "'R' or 'r'"),
+}
+
+
+@pytest.mark.parametrize("case", BAD)
+def test_bad_xray_input_names_the_element_and_the_field(case):
+    change, field, text = BAD[case]
+    raw = single_toroid()
+    change(raw["elements"][0])
+    with pytest.raises(BeamlineError) as info:
+        build(raw, "bad.yaml")
+    message = str(info.value)
+    assert "bad.yaml" in message and "element 'm1'" in message and field in message and text in message
+
+
+def test_bad_ellipse_paraboloid_and_slit_input():
+    raw = yaml.safe_load(KB.read_text())
+    raw["elements"][1]["theta"] = 0
+    with pytest.raises(BeamlineError, match=r"element 'm1' \(elements\[1\]\), field 'theta'"):
+        build(raw)
+    raw = yaml.safe_load(KB.read_text())
+    raw["elements"][1].update(type="paraboloidal")
+    with pytest.raises(BeamlineError, match="exactly one of p"):
+        build(raw)
+    raw = yaml.safe_load(KB.read_text())
+    raw["elements"][0]["aperture"] = {"diameter": 1.0}
+    with pytest.raises(BeamlineError, match="slit's aperture is its rectangular opening"):
+        build(raw)
+    raw = yaml.safe_load(KB.read_text())
+    raw["elements"][2]["adjust"]["q"] = [-900, 0]
+    with pytest.raises(BeamlineError, match="adjust.q.range"):
+        build(raw)
+
+
+def test_the_compiled_tracer_refuses_shape_dofs():
+    from optics_twin.compiled import CompiledStates
+
+    with pytest.raises(BeamlineError, match="shape DOFs"):
+        CompiledStates(optics_twin.load(BLOP))
