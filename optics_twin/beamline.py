@@ -29,8 +29,9 @@ from optics_twin.schema import (
     ReadoutSpec,
     read_beamline,
 )
+from optics_twin.slope_errors import HeightMapped, build_profile
 from optics_twin.source import source_from_spec
-from optics_twin.surfaces import SURFACE_TYPES
+from optics_twin.surfaces import SURFACE_TYPES, Surface
 from optics_twin.tracer import DetectorPlane, Mirror, TraceResult, trace
 
 _MAX_RAYS_PER_CHUNK = 2**21  # configurations x rays traced in one call; bounds memory to ~1 GB
@@ -81,13 +82,13 @@ class Beamline:
         self.spec = spec
         self.path = path
         self.name = spec.name
-        self.sha256 = physics_hash(spec)
+        self._profiles: list[str] = []  # digests of the elements' height profiles, for the physics hash
         self.file_sha256 = hashlib.sha256(file_bytes).hexdigest()
         self.source = source_from_spec(spec.source)
         self.mirrors = [
             Mirror(
                 name=e.name,
-                surface=SURFACE_TYPES[e.type].from_spec(e),
+                surface=self._surface(k, e),
                 aperture=(
                     CircularAperture(e.aperture.diameter, e.aperture.center)
                     if isinstance(e.aperture, CircularApertureSpec)
@@ -95,7 +96,7 @@ class Beamline:
                 ),
                 facing=1.0 if e.facing == "+z" else -1.0,
             )
-            for e in spec.elements
+            for k, e in enumerate(spec.elements)
         ]
         self.detector = DetectorPlane(
             spec.detector.name,
@@ -107,6 +108,7 @@ class Beamline:
         self.detector_pose = np.array(spec.detector.pose.as_tuple(), dtype=float)
         self.motion_local = [False] * len(self.mirrors)
         self._place_by_beam()
+        self.sha256 = physics_hash(spec, self._profiles)
         self.n_rays = spec.rays
         self.dofs: list[Dof] = []
         for k, e in enumerate(spec.elements):
@@ -156,6 +158,16 @@ class Beamline:
                 )
             self.readout_slopes[:, names.index(name)] = slopes
         self._ray_cache: dict[tuple, tuple[torch.Tensor, torch.Tensor]] = {}
+
+    def _surface(self, k: int, element) -> Surface:
+        """Element ``k``'s surface from its spec, with its height error (``slope_error``) if it has one."""
+        surface = SURFACE_TYPES[element.type].from_spec(element)
+        if element.slope_error is None:
+            return surface
+        where = f"{self.path}: element {element.name!r} (elements[{k}])"
+        profile = build_profile(element.slope_error, element.aperture, Path(self.path).parent, where)
+        self._profiles.append(profile.digest)
+        return HeightMapped(surface, profile)
 
     def _chief_ray(self, upto: int) -> tuple[np.ndarray, np.ndarray, int]:
         """The source's chief ray after the first ``upto`` mirrors at their nominal poses (so far):
@@ -576,9 +588,10 @@ _LATE_ELEMENT_FIELDS = ("along_beam", "grazing", "square_to_beam", "slope_error"
 _LATE_DETECTOR_FIELDS = ("facing", "along_beam", "square_to_beam")
 
 
-def physics_hash(spec: BeamlineSpec) -> str:
+def physics_hash(spec: BeamlineSpec, profiles: list[str] | None = None) -> str:
     """SHA-256 of what the physics reads: the validated model without its name, description and
-    calibration notes, so editing a comment or the description keeps agents and surrogates valid."""
+    calibration notes, so editing a comment or the description keeps agents and surrogates valid; and
+    the digests of the height profiles its mirrors read from files (``profiles``), when there are any."""
     exclude = {"name": True, "description": True, "calibration": True}
     # fields added later hash, when unset, as files written before they existed
     detector = {f: True for f in _LATE_DETECTOR_FIELDS if getattr(spec.detector, f) is None}
@@ -591,6 +604,8 @@ def physics_hash(spec: BeamlineSpec) -> str:
     if unset:
         exclude["elements"] = unset
     model = spec.model_dump(mode="json", exclude=exclude, warnings=False)
+    if profiles:
+        model["height_profiles"] = list(profiles)
     return hashlib.sha256(json.dumps(model, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 

@@ -208,6 +208,8 @@ def _check_cross_fields(path: str, spec: BeamlineSpec) -> None:
                     f"(at most +-{limit:g} {unit})"
                 )
         problems += _orientation_problems(where, element)
+        if element.type == "slit" and element.slope_error is not None:
+            problems.append(f"{where}, field 'slope_error': a slit has no surface to carry a height error")
         if element.motion is not None and not element.adjust:
             problems.append(f"{where}, field 'motion': a motion model needs adjustable DOFs ('adjust')")
     problems += _orientation_problems(f"{path}: detector", spec.detector)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, ClassVar, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag, field_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag, field_validator, model_validator
 
 from optics_twin.units import parse_quantity
 
@@ -147,6 +147,32 @@ def adjustable(*shape_dofs: str):
 
 Adjust = adjustable()
 
+
+Spacing = Annotated[float, LengthUnits, Field(strict=True, gt=0, le=1e4, allow_inf_nan=False)]
+
+
+class SlopeErrorSpec(Strict):
+    """A mirror's height error: from ``file`` (with ``spacing`` and ``height_unit``), or generated from
+    ``rms_slope`` (with ``psd_exponent``, ``seed``, ``spacing`` and ``length``)."""
+
+    file: str | None = None  # relative to the beamline file's folder
+    spacing: Spacing | tuple[Spacing, Spacing] = 1.0  # mm between samples (1-D), or [dx, dy] for a map
+    height_unit: Literal["nm", "um", "mm"] = "nm"
+    along: Literal["x", "y"] = "y"  # the axis of a 1-D profile (y: along the beam)
+    rms_slope: Annotated[float, AngleUnits, Field(strict=True, gt=0, le=1.0, allow_inf_nan=False)] | None = None
+    psd_exponent: Annotated[float, Field(strict=True, ge=0, le=6, allow_inf_nan=False)] = 2.0
+    length: Annotated[float, LengthUnits, Field(strict=True, gt=0, le=1e5, allow_inf_nan=False)] | None = None
+    seed: Annotated[int, Field(strict=True, ge=0)] = 0
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        if (self.file is None) == (self.rms_slope is None):
+            raise ValueError("give either 'file' (a measured profile) or 'rms_slope' (a generated one), not both")
+        if self.rms_slope is not None and not isinstance(self.spacing, float):
+            raise ValueError("a generated profile is 1-D: give one 'spacing' (mm)")
+        return self
+
+
 ElementName = Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")]
 
 
@@ -194,6 +220,7 @@ class ElementBase(Strict):
     motion: MotionSpec | Literal["local"] | None = None
     grazing: GrazingSpec | None = None  # the tilts from the arriving beam (pose tilts must then be 0)
     square_to_beam: SquareToBeamSpec | None = None  # likewise, square to the beam
+    slope_error: SlopeErrorSpec | None = None  # a height error added to the surface (optics_twin.slope_errors)
 
     @field_validator("adjust", mode="before")
     @classmethod

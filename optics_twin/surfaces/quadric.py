@@ -84,7 +84,8 @@ class Sphere(Surface):
     def sag(self, x, y):
         r2 = x * x + y * y
         sqrt = torch.sqrt if isinstance(r2, torch.Tensor) else np.sqrt
-        return r2 / (self.radius + sqrt(self.radius**2 - r2))
+        R = _per_config(self.radius, np.ndim(x))
+        return r2 / (R + sqrt(R**2 - r2))
 
     def intersect(self, o, d, inside=None):
         p, t0 = _shift_to_vertex_plane(o, d)
@@ -120,7 +121,8 @@ class Cylinder(Surface):
     def sag(self, x, y):
         u = y if self.axis == "x" else x
         sqrt = torch.sqrt if isinstance(u, torch.Tensor) else np.sqrt
-        return u * u / (self.radius + sqrt(self.radius**2 - u * u))
+        R = _per_config(self.radius, np.ndim(x))
+        return u * u / (R + sqrt(R**2 - u * u))
 
     def intersect(self, o, d, inside=None):
         p, t0 = _shift_to_vertex_plane(o, d)
@@ -153,7 +155,7 @@ class Paraboloid(Surface):
     shape_fields: ClassVar[tuple[str, ...]] = ("focal_length",)
 
     def sag(self, x, y):
-        return (x * x + y * y) / (4.0 * self.focal_length)
+        return (x * x + y * y) / (4.0 * _per_config(self.focal_length, np.ndim(x)))
 
     def intersect(self, o, d, inside=None):
         p, t0 = _shift_to_vertex_plane(o, d)
