@@ -320,10 +320,7 @@ def trace_twin(beamline, dofs, n_rays: int, seed: int | None):
     points = result.paths[0].numpy()  # (N, K + 2, 3): source, each element, the detector
     k_all = len(beamline.mirrors)
     hits = [points[:, k + 1] for k in range(k_all)]
-    leaving = []
-    for k in range(k_all):
-        step = points[:, k + 2] - points[:, k + 1]
-        leaving.append(step / np.maximum(np.linalg.norm(step, axis=1, keepdims=True), 1e-300))
+    leaving = [result.directions[0, :, k + 1].numpy() for k in range(k_all)]
     lost = result.lost_at[0].numpy().copy()
     return origins.numpy(), directions.numpy(), hits, leaving, lost, (result.u[0].numpy(), result.v[0].numpy())
 

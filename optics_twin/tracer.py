@@ -59,6 +59,7 @@ class TraceResult:
     arrived: torch.Tensor
     lost_at: torch.Tensor
     paths: torch.Tensor | None = None
+    directions: torch.Tensor | None = None  # with paths: (B, N, K + 1, 3) leaving the source and each element
     why: torch.Tensor | None = None  # (B, N) int: the reason of each loss, a key of LOSS_REASONS (0: not lost)
     incoming_z: torch.Tensor | None = None  # (B, N): each ray's direction along the detector's local z
     leaving: tuple[torch.Tensor, torch.Tensor] | None = None  # (B, 3, N) points and directions after the last mirror
@@ -135,6 +136,7 @@ def trace(
     lost_at = torch.full((batch, n_rays), -1, dtype=torch.int64, device=o.device)
     why = torch.zeros((batch, n_rays), dtype=torch.int64, device=o.device)
     points = [o] if record_paths else None
+    headings = [d] if record_paths else None
 
     for k, mirror in enumerate(mirrors):
         rotation, origin = _face_frame(mirror_poses[:, k], mirror.facing)
@@ -163,6 +165,8 @@ def trace(
             points.append(torch.where(reached[:, None], o_new, points[-1]))
         o = o_new
         d = d_new
+        if headings is not None:
+            headings.append(d)
 
     leaving = (o, d)
     rotation, origin = pose_to_frame(detector_pose)
@@ -182,6 +186,15 @@ def trace(
     alive = alive & on_sensor
 
     paths = torch.stack(points, dim=1).permute(0, 3, 1, 2) if points is not None else None
+    directions = torch.stack(headings, dim=1).permute(0, 3, 1, 2) if headings is not None else None
     return TraceResult(
-        u=u, v=v, arrived=alive, lost_at=lost_at, paths=paths, why=why, incoming_z=d_local[:, 2], leaving=leaving
+        u=u,
+        v=v,
+        arrived=alive,
+        lost_at=lost_at,
+        paths=paths,
+        directions=directions,
+        why=why,
+        incoming_z=d_local[:, 2],
+        leaving=leaving,
     )
