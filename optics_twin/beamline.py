@@ -400,6 +400,7 @@ class Beamline:
         device=None,
     ) -> TraceResult:
         """Trace a batch of configurations; ``dofs`` (B, D) as in :meth:`state`, or None for nominal."""
+        self.check_dtype(dtype)
         dofs_t = None if dofs is None else self._as_dofs(dofs, dtype, device)
         batch = 1 if dofs_t is None else dofs_t.shape[0]
         if offsets is not None and np.ndim(offsets) == 3:
@@ -408,6 +409,19 @@ class Beamline:
         mirror_poses, detector_pose = self.poses(dofs_t, offsets, batch, dtype, device)
         mirrors = self.mirrors_at(dofs_t)
         return trace(mirrors, self.detector, origins, directions, mirror_poses, detector_pose, paths)
+
+    def check_dtype(self, dtype) -> None:
+        """Refuse a precision this beamline cannot be traced in: float32 on grazing-incidence optics."""
+        if dtype in (torch.float64, torch.complex128):
+            return
+        fine = [m.name for m in self.mirrors if m.surface.needs_float64]
+        if fine:
+            raise BeamlineError(
+                f"{self.path}: {', '.join(fine)} {'is a' if len(fine) == 1 else 'are'} grazing-incidence "
+                f"surface{'s' if len(fine) > 1 else ''}: {dtype} cannot hold micrometre sags over metres of "
+                "beam (measured on kb_synchrotron.yaml: the spot off by 2.0 um against its 1.6 um height; "
+                "docs/physics.md, Precision): trace it in float64"
+            )
 
     def mirrors_at(self, dofs: torch.Tensor | None, mirrors: list[Mirror] | None = None) -> list[Mirror]:
         """The elements with the shape DOFs of ``dofs`` (B, D) applied: each bender's number or slit gap

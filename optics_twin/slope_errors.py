@@ -25,6 +25,7 @@ import hashlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -214,6 +215,8 @@ class HeightMapped(Surface):
     @property
     def shape_fields(self) -> tuple[str, ...]:  # type: ignore[override]
         return self.base.shape_fields
+
+    needs_float64: ClassVar[bool] = True  # nanometre heights
 
     def shape(self) -> dict[str, float]:
         return self.base.shape()

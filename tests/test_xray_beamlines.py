@@ -218,3 +218,12 @@ def test_the_compiled_tracer_refuses_shape_dofs():
 
     with pytest.raises(BeamlineError, match="shape DOFs"):
         CompiledStates(optics_twin.load(BLOP))
+
+
+def test_float32_is_refused_on_grazing_optics_and_says_why():
+    beamline = optics_twin.load(KB)
+    with pytest.raises(BeamlineError, match="m1, m2 are grazing-incidence surfaces.*float64"):
+        beamline.state(np.zeros((1, len(beamline.dofs))), dtype=torch.float32)
+    paper = optics_twin.load(REPO / "beamlines" / "system1.yaml")  # normal-incidence optics stay allowed
+    states, valid = paper.state(np.zeros((1, len(paper.dofs))), dtype=torch.float32)
+    assert valid.all()

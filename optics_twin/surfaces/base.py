@@ -100,6 +100,9 @@ class Surface:
     """The surface's positive lengths (mm) that calibration may fit, in the spec's and the class's names."""
     reflects: ClassVar[bool] = True
     """False for an element that only passes or blocks light (a slit)."""
+    needs_float64: ClassVar[bool] = False
+    """True for the grazing-incidence shapes, whose micrometre sags over metres of beam float32 cannot
+    hold (docs/physics.md, "Precision"): a beamline with one refuses float32."""
 
     @classmethod
     def from_spec(cls, spec) -> Surface:

@@ -122,6 +122,8 @@ def parabola_matrix(distance, theta_deg: float, collimating: bool, dtype=torch.f
 class _Quadric(Surface):
     """A surface ``z = X^T A X`` through the origin, tangent to z = 0 there (subclasses give A)."""
 
+    needs_float64: ClassVar[bool] = True
+
     def matrix(self, dtype=torch.float64, device=None) -> torch.Tensor:
         """(B or 1, 3, 3) A, mm^-1."""
         raise NotImplementedError

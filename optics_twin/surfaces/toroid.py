@@ -41,6 +41,8 @@ class ToroidalSpec(ElementBase):
 class Toroid(Surface):
     """The exact torus with meridional radius ``R`` (along local y) and sagittal radius ``r`` (along x), mm."""
 
+    needs_float64: ClassVar[bool] = True
+
     R: float
     r: float
     type_name: ClassVar[str] = "toroidal"
