@@ -11,6 +11,11 @@ warm-up call. With ``--compiled``, each row also times :class:`optics_twin.compi
 (the same states through ``torch.compile`` with its default batch sizes; the compilation, tens of
 seconds per shape, is printed and not timed) and the largest difference between its states
 and the eager ones (mm).
+
+``--xray`` times the X-ray beamlines instead: each beside the same beamline with every grazing mirror
+replaced by a sphere of its meridional radius (the same rays, batches and elements; only the surface's
+solver differs), so the ratio is the cost of the toroid's Newton iterations and of the p-q-theta
+quadrics per ray-surface interaction.
 """
 
 from __future__ import annotations
@@ -52,13 +57,77 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--compiled", action="store_true", help="also time the torch.compile path")
+    parser.add_argument("--xray", action="store_true", help="the X-ray beamlines beside sphere equivalents")
     return parser
+
+
+XRAY = ("kb_blop", "kb_synchrotron", "toroid_slope_errors")
+
+
+def with_spheres(beamline):
+    """The beamline with each grazing-incidence mirror a sphere of its meridional radius (mm)."""
+    import copy
+    import math
+    from dataclasses import replace
+
+    from optics_twin.surfaces import Ellipsoid, Sphere, Toroid
+
+    twin = copy.copy(beamline)
+    mirrors = []
+    for mirror in beamline.mirrors:
+        surface = getattr(mirror.surface, "base", mirror.surface)
+        if isinstance(surface, Toroid):
+            radius = float(surface.R)
+        elif isinstance(surface, Ellipsoid):
+            p, q, theta = float(surface.p), float(surface.q), math.radians(surface.theta)
+            radius = 2 * p * q / ((p + q) * math.sin(theta))
+        else:
+            mirrors.append(mirror)
+            continue
+        mirrors.append(replace(mirror, surface=Sphere(radius=radius)))
+    twin.mirrors = mirrors
+    twin._shape_dofs = []  # the spheres have no benders
+    return twin
+
+
+def xray_speed(args) -> None:
+    columns = ("beamline", "threads", "configs", "rays", "ms/call", "interactions/s", "sphere ms", "ratio")
+    widths = (20, 7, 7, 6, 9, 15, 10, 6)
+    print(" ".join(f"{c:>{w}}" for c, w in zip(columns, widths, strict=True)))
+    for threads in args.threads:
+        torch.set_num_threads(threads)
+        for name in XRAY:
+            beamline = optics_twin.load(BEAMLINES / f"{name}.yaml")
+            spheres = with_spheres(beamline)
+            n_rays = args.rays or beamline.n_rays
+            surfaces = len(beamline.mirrors) + 1
+            low, high = beamline.dof_bounds
+            for batch in args.batches:
+                dofs = torch.as_tensor(np.random.default_rng(0).uniform(low, high, (batch, len(low))))
+                repeats = args.repeats if batch < 1024 else max(2, args.repeats // 2)
+                with torch.no_grad():
+                    seconds = timed(lambda b=beamline, d=dofs, n=n_rays: b.trace(d, n_rays=n), repeats, "cpu")
+                    sphere = timed(lambda b=spheres, d=dofs, n=n_rays: b.trace(d, n_rays=n), repeats, "cpu")
+                cells = (
+                    name,
+                    threads,
+                    batch,
+                    n_rays,
+                    f"{1e3 * seconds:.2f}",
+                    f"{batch * n_rays * surfaces / seconds:.3e}",
+                    f"{1e3 * sphere:.2f}",
+                    f"{seconds / sphere:.2f}",
+                )
+                print(" ".join(f"{c:>{w}}" for c, w in zip(cells, widths, strict=True)))
 
 
 def main(argv=None) -> None:
     args = build_parser().parse_args(argv)
 
     print(f"torch {torch.__version__}, device {args.device}, {torch.get_num_threads()} threads by default")
+    if args.xray:
+        xray_speed(args)
+        return
     columns = ("beamline", "threads", "dtype", "configs", "rays", "ms/call", "interactions/s")
     widths = (8, 7, 7, 7, 6, 9, 15)
     if args.compiled:

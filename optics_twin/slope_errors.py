@@ -123,6 +123,15 @@ class HeightProfile:
         """h(x, y) (mm) and its slopes dh/dx, dh/dy at local points (any matching shapes), differentiable."""
         c = torch.as_tensor(self.coefficients, dtype=x.dtype, device=x.device)
         ny, nx = c.shape
+        if ny == 1 or nx == 1:  # a 1-D profile: four taps, not sixteen
+            along_x = ny == 1
+            line = _pad_edges(c)[2, :] if along_x else _pad_edges(c)[:, 2]
+            u, step = (x, self.spacing[0]) if along_x else (y, self.spacing[1])
+            w, dw, i = _weights(u, self.center[0] if along_x else self.center[1], step, line.numel() - 4)
+            h = sum(w[a] * line[i + a + 2] for a in range(4))
+            slope = sum(dw[a] * line[i + a + 2] for a in range(4)) / step
+            zero = torch.zeros_like(h)
+            return (h, slope, zero) if along_x else (h, zero, slope)
         wx, dwx, ix = _weights(x, self.center[0], self.spacing[0], nx)
         wy, dwy, iy = _weights(y, self.center[1], self.spacing[1], ny)
         padded = _pad_edges(c)
@@ -156,22 +165,25 @@ def _pad_edges(c: torch.Tensor) -> torch.Tensor:
 
 
 def _weights(u: torch.Tensor, center: float, spacing: float, n: int):
-    """Cubic B-spline weights (4 lists of tensors) and their derivatives in grid units at coordinate
-    ``u`` (mm), and the index of each point's first coefficient (i - 1, before padding by 2)."""
+    """Cubic B-spline weights (4 tensors) and their derivatives in grid units (zero beyond the grid, where
+    heights keep their edge values) at coordinate ``u`` (mm), and each point's first coefficient's index
+    (i - 1, before padding by 2)."""
     if n == 1:
         one, zero = torch.ones_like(u), torch.zeros_like(u)
         index = torch.full_like(u, -1, dtype=torch.long)
         return [zero, one, zero, zero], [zero, zero, zero, zero], index
-    g = (u - center) / spacing + 0.5 * (n - 1)
-    g = torch.clamp(g, 0.0, n - 1.0)  # heights keep their edge values beyond the grid
-    i = torch.clamp(torch.floor(g), 0, n - 2)
+    g = (u - center) * (1.0 / spacing) + 0.5 * (n - 1)
+    inside = ((g >= 0) & (g <= n - 1)).to(u.dtype)
+    g = g.clamp(0.0, n - 1.0)
+    i = g.floor().clamp(max=n - 2)
     t = g - i
-    t2, t3 = t * t, t * t * t
-    w = [(1 - t) ** 3 / 6, (3 * t3 - 6 * t2 + 4) / 6, (-3 * t3 + 3 * t2 + 3 * t + 1) / 6, t3 / 6]
-    inside = ((u - center) / spacing + 0.5 * (n - 1) >= 0) & ((u - center) / spacing + 0.5 * (n - 1) <= n - 1)
-    dw = [-0.5 * (1 - t) ** 2, 1.5 * t2 - 2 * t, -1.5 * t2 + t + 0.5, 0.5 * t2]
-    dw = [torch.where(inside, v, torch.zeros_like(v)) for v in dw]
-    return w, dw, i.long() - 1
+    s = 1.0 - t
+    t2 = t * t
+    w0, w3 = s * s * s / 6.0, t2 * t / 6.0
+    w1 = 0.5 * t2 * t - t2 + 2.0 / 3.0
+    dw0, dw3 = -0.5 * s * s * inside, 0.5 * t2 * inside
+    dw1 = (1.5 * t2 - 2.0 * t) * inside
+    return [w0, w1, 1.0 - w0 - w1 - w3, w3], [dw0, dw1, -(dw0 + dw1 + dw3), dw3], i.long() - 1
 
 
 def build_profile(spec: SlopeErrorSpec, aperture, base_dir: Path, where: str) -> HeightProfile:
@@ -236,7 +248,9 @@ class HeightMapped(Surface):
         return np.asarray(self.base.sag(x, y)) + self.error.height(xt, yt)[0].numpy()
 
     def _base_grad(self, x, y):
-        """The base surface's sag and slopes at (x, y), from its normal at the point on it."""
+        """The base surface's sag and slopes at (x, y): its own, or from its normal at the point on it."""
+        if hasattr(self.base, "sag_grad"):
+            return self.base.sag_grad(x, y)[:3]
         z = self.base.sag(x, y)
         n = self.base.normal(torch.stack([x, y, z], dim=1))
         return z, -n[:, 0] / n[:, 2], -n[:, 1] / n[:, 2]
@@ -247,6 +261,8 @@ class HeightMapped(Surface):
         return z + h, gx + hx, gy + hy, torch.ones_like(x, dtype=torch.bool)
 
     def intersect(self, o, d, inside=None):
+        if hasattr(self.base, "sag_grad"):  # a surface solved by Newton anyway: solve the sum directly
+            return self.base.intersect(o, d, inside, sag_grad=self.sag_grad)
         t_base, hit = self.base.intersect(o, d, inside)
         p = o + t_base[:, None] * d
         _, gx, gy = self._base_grad(p[:, 0], p[:, 1])

@@ -37,27 +37,6 @@ def _height(p: torch.Tensor, d: torch.Tensor, t: torch.Tensor, sag_grad: SagFunc
     return z - sag, d[:, 2] - gx * d[:, 0] - gy * d[:, 1], defined
 
 
-def bracket_above(
-    p: torch.Tensor, d: torch.Tensor, sag_grad: SagFunction, start: torch.Tensor, floor: torch.Tensor
-) -> torch.Tensor:
-    """A distance ``lo`` <= ``start`` (B, N) at which the ray is above the surface: stepping back from
-    ``start`` by 1 um, then 8x further each time, never below ``floor`` (where the ray is highest above the
-    surface's osculating quadric: beyond it lies the surface's continuation, met from behind). Where no
-    such point is found, ``lo`` is returned anyway and :func:`ray_surface_root` reports a miss."""
-    with torch.no_grad():
-        pd, dd, start = p.detach(), d.detach(), start.detach()
-        step = 1e-3 + 1e-3 * start.abs()
-        lo = torch.maximum(start - step, floor)
-        for _ in range(12):
-            f, _, defined = _height(pd, dd, lo, sag_grad)
-            found = (f > 0) & defined
-            if bool(found.all()):
-                break
-            step = step * 8.0
-            lo = torch.where(found, lo, torch.maximum(start - step, floor))
-        return lo
-
-
 def ray_surface_root(
     p: torch.Tensor,
     d: torch.Tensor,
@@ -70,40 +49,63 @@ def ray_surface_root(
 
     Args:
         guess: (B, N) first estimate of t (mm), e.g. the osculating quadric's hit.
-        lo, hi: (B, N) the bracket (mm): the ray must be above the surface at ``lo`` and on or below it at
-            ``hi``; a ray for which that is not so has no root there and is reported as a miss.
+        lo, hi: (B, N) limits (mm) between which the root is sought: Newton's steps that would leave them
+            become bisections, and every evaluation narrows them (the ray is above the surface before the
+            root and below after it). A ray that converges nowhere within them, or not onto f = 0, has
+            missed.
     Returns:
-        ``(t, hit)``: t is differentiable in ``p``, ``d`` and whatever ``sag_grad`` depends on; where
-        ``hit`` is False, t is a finite placeholder.
+        ``(t, hit)``: t is differentiable in ``p``, ``d`` and whatever ``sag_grad`` depends on (when
+        autograd is recording); where ``hit`` is False, t is a finite placeholder.
     """
     with torch.no_grad():
         pd, dd = p.detach(), d.detach()
         lo, hi = lo.detach().clone(), hi.detach().clone()
-        f_lo, _, def_lo = _height(pd, dd, lo, sag_grad)
-        f_hi, _, def_hi = _height(pd, dd, hi, sag_grad)
-        bracketed = (f_lo > 0) & (f_hi <= 0) & def_lo & def_hi
-        t = torch.where(bracketed & (guess > lo) & (guess < hi), guess.detach(), 0.5 * (lo + hi))
-        done = ~bracketed
+        t = torch.minimum(torch.maximum(guess.detach(), lo), hi)
+        done = torch.zeros_like(t, dtype=torch.bool)
+        f = torch.zeros_like(t)
+        slope = torch.ones_like(t)
+        defined = torch.ones_like(done)
         for _ in range(MAX_ITERATIONS):
-            f, df, _ = _height(pd, dd, t, sag_grad)
-            above = f > 0
+            f_now, df, defined_now = _height(pd, dd, t, sag_grad)
+            f = torch.where(done, f, f_now)
+            slope = torch.where(done, slope, df)
+            defined = torch.where(done, defined, defined_now)
+            above = f_now > 0
             lo = torch.where(above & ~done, t, lo)
             hi = torch.where(~above & ~done, t, hi)
             usable = df.abs() > 1e-300
-            newton = t - f / torch.where(usable, df, torch.ones_like(df))
+            newton = t - f_now / torch.where(usable, df, torch.ones_like(df))
             inside = (newton >= lo) & (newton <= hi) & usable
             t_next = torch.where(inside, newton, 0.5 * (lo + hi))
-            t_next = torch.where(f == 0, t, t_next)
-            step = (t_next - t).abs()
+            t_next = torch.where(f_now == 0, t, t_next)
+            converged = (t_next - t).abs() <= TOLERANCE
             t = torch.where(done, t, t_next)
-            done = done | (step <= TOLERANCE)
+            done = done | converged
             if bool(done.all()):
                 break
-        _, _, defined = _height(pd, dd, t, sag_grad)
-        hit = bracketed & done & defined
+        # a converged step is Newton's from a point where f was |f'| * step from zero; bisection that
+        # closed on a limit without a sign change leaves f far from zero there
+        hit = done & defined & (f.abs() <= 4.0 * TOLERANCE * slope.abs() + 1e-15)
         t = torch.where(hit, t, torch.zeros_like(t))
+    if not (torch.is_grad_enabled() and (p.requires_grad or d.requires_grad or _depends_on_grad(sag_grad))):
+        return t, hit
     # one Newton step with autograd from the root: its value is the root, its gradient the implicit one
     f, df, _ = _height(p, d, t, sag_grad)
     df = df.detach()
     safe_df = torch.where(hit & (df.abs() > 1e-300), df, torch.ones_like(df))
     return torch.where(hit, t - f / safe_df, t), hit
+
+
+def _depends_on_grad(sag_grad: SagFunction) -> bool:
+    """Whether the surface's numbers (a bound method's surface) carry autograd graphs."""
+    owner = getattr(sag_grad, "__self__", None)
+    values = vars(owner).values() if owner is not None else ()
+    return any(isinstance(v, torch.Tensor) and v.requires_grad for v in _leaves(values))
+
+
+def _leaves(values):
+    for v in values:
+        if isinstance(v, torch.Tensor):
+            yield v
+        elif hasattr(v, "__dataclass_fields__"):
+            yield from _leaves(vars(v).values())

@@ -104,9 +104,9 @@ def test_the_spline_interpolates_its_samples_as_scipy_does():
     y = -3.0 + (gy - 5.5) * 2.0
     ours = profile.height(torch.as_tensor(x), torch.as_tensor(y))[0].numpy()
     scipy_value = map_coordinates(grid, [gy, gx], order=3, mode="mirror")
-    assert np.abs(ours - scipy_value).max() < 1e-18
+    assert np.abs(ours - scipy_value).max() < 1e-15
     nodes = profile.height(torch.as_tensor(1.0 + (np.arange(9) - 4.0) * 0.5), torch.full((9,), -3.0 + 0.5 * 2))[0]
-    assert np.abs(nodes.numpy() - grid[6]).max() < 1e-13  # mm: to spline_filter's own precision
+    assert np.abs(nodes.numpy() - grid[6]).max() < 1e-12  # mm: to spline_filter's own precision
 
 
 def test_generated_profiles_have_the_asked_rms_slope_and_their_seed():

@@ -23,7 +23,7 @@ from typing import ClassVar, Literal
 import numpy as np
 import torch
 
-from optics_twin.solvers import bracket_above, ray_surface_root
+from optics_twin.solvers import ray_surface_root
 from optics_twin.spec import ElementBase, Radius, adjustable
 from optics_twin.surfaces.base import Surface, _per_config, _quadratic_roots, _shift_to_vertex_plane, register
 
@@ -51,8 +51,7 @@ class Toroid(Surface):
 
     def sag(self, x, y):
         if isinstance(x, torch.Tensor):
-            R, r = self.R, self.r
-            return self._sag_grad(x, y, R, r)[0]
+            return self._sag_grad(x, y, _per_config(self.R, x.ndim), _per_config(self.r, x.ndim))[0]
         x, y = np.asarray(x, float), np.asarray(y, float)
         s = np.sqrt(np.maximum(self.r**2 - x * x, 0.0))
         r_minus_s = x * x / (self.r + s)
@@ -81,22 +80,25 @@ class Toroid(Surface):
     def sag_grad(self, x, y):
         return self._sag_grad(x, y, _per_config(self.R, 2), _per_config(self.r, 2))
 
-    def intersect(self, o, d, inside=None):
+    def intersect(self, o, d, inside=None, sag_grad=None):
+        """As :meth:`Surface.intersect`; ``sag_grad`` solves a perturbed surface instead (a height error
+        added to this one: :class:`optics_twin.slope_errors.HeightMapped`), from the same start."""
         p, t0 = _shift_to_vertex_plane(o, d)
         R, r = _per_config(self.R, 2), _per_config(self.r, 2)
-        # the osculating paraboloid z = x^2/(2r) + y^2/(2R): its nearer root starts Newton, and the
-        # top of the ray's height above it (f's maximum, where the ray is furthest above) brackets the root
+        # the osculating paraboloid z = x^2/(2r) + y^2/(2R): its nearer root starts Newton
         a = d[:, 0] ** 2 / (2 * r) + d[:, 1] ** 2 / (2 * R)
         b = p[:, 0] * d[:, 0] / (2 * r) + p[:, 1] * d[:, 1] / (2 * R) - 0.5 * d[:, 2]
         c = p[:, 0] ** 2 / (2 * r) + p[:, 1] ** 2 / (2 * R)
         t_near, t_far, ok_near, ok_far = _quadratic_roots(a, b, c)
         a_pos = a > 1e-300
+        # where the ray is highest above the osculating paraboloid: before it lies the continuation of the
+        # surface, met from behind; Newton's steps stay between there and the vertex plane
         top = torch.where(a_pos, -b / torch.where(a_pos, a, torch.ones_like(a)), torch.full_like(a, -1e7))
         descending = d[:, 2] < 0
         guess = torch.where(ok_near & (t_near <= 0), t_near, torch.zeros_like(t_near))
-        floor = torch.minimum(top, guess)
-        lo = bracket_above(p, d, self.sag_grad, guess, floor)
-        t, hit = ray_surface_root(p, d, self.sag_grad, guess, lo, torch.zeros_like(lo))
+        lo = torch.minimum(top, guess)
+        hi = torch.zeros_like(lo) if sag_grad is None else torch.full_like(lo, 1e-3)  # a height error may dip below
+        t, hit = ray_surface_root(p, d, sag_grad or self.sag_grad, guess, lo, hi)
         if inside is not None:
             # a ray still below the surface where it enters the mirror's area met the mirror from behind
             # first: where that entry (the osculating paraboloid's far root) lies on the mirror, report
