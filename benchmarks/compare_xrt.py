@@ -414,3 +414,54 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def blop_model():
+    """NSLS-II blop's simulated KB beamline as its tutorial builds it in xrt (src/blop/sim/xrt_kb_model.py):
+    xrt's own ToroidMirror (parabolic along the beam), blop's placements and angles."""
+    raycing, roes, _, rscreens, _ = _xrt()
+    bl = raycing.BeamLine()
+    m1 = roes.ToroidMirror(
+        bl, "m1", center=[0, 10000, 0], pitch="5deg", limPhysX=[-20, 20], limPhysY=[-150, 150], R=38245, r=1e8
+    )
+    m2 = roes.ToroidMirror(
+        bl,
+        "m2",
+        center=[0, 11000, 1000 * math.tan(math.radians(10))],  # blop's "auto": the beam's height there
+        pitch="5deg",
+        yaw="10deg",
+        positionRoll="90deg",
+        rotationSequence="RyRxRz",
+        limPhysX=[-20, 20],
+        limPhysY=[-150, 150],
+        R=21035,
+        r=1e8,
+    )
+    screen = rscreens.Screen(bl, "screen", center=[164.87347936545572, 11935, 343.73164815693235])
+    return m1, m2, screen
+
+
+def blop_widths(radii, n_rays: int = 20000, seed: int = 0):
+    """Spot 2-sigma half-widths (mm) on blop's screen for each (R1, R2) (mm), in the twin's kb_blop.yaml and
+    in blop's own xrt model, on the same source rays: rows (R1, R2, a_twin, b_twin, a_xrt, b_xrt)."""
+    _, _, _, _, rsources = _xrt()
+    beamline = optics_twin.load("beamlines/kb_blop.yaml")
+    nominal = np.array([beamline.dofs[0].nominal, beamline.dofs[1].nominal])
+    origins, directions = (t.numpy() for t in beamline.rays(n_rays, seed))
+    m1, m2, screen = blop_model()
+    rows = []
+    for r1, r2 in radii:
+        states, _ = beamline.state(np.array([[r1, r2]]) - nominal, n_rays=n_rays, seed=seed)
+        m1.R, m2.R = r1, r2
+        beam = rsources.Beam(nrays=n_rays)
+        beam.x[:], beam.y[:], beam.z[:] = TWIN_TO_XRT @ origins
+        beam.a[:], beam.b[:], beam.c[:] = TWIN_TO_XRT @ directions
+        beam.state[:] = 1
+        beam.E[:] = 9000.0
+        after_m1, _ = m1.reflect(beam)
+        after_m2, _ = m2.reflect(after_m1)
+        local = screen.expose(after_m2)
+        good = (local.state == 1) & (np.abs(local.x) <= 0.6) & (np.abs(local.z) <= 0.45)
+        a_xrt, b_xrt = 2 * local.x[good].std(), 2 * local.z[good].std()
+        rows.append((r1, r2, states[0, 2], states[0, 3], a_xrt, b_xrt))
+    return np.array(rows)

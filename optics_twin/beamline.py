@@ -20,7 +20,14 @@ import torch
 
 from optics_twin.apertures import CircularAperture, RectangularAperture
 from optics_twin.ellipse import SpotStats, spot_stats
-from optics_twin.pose import POSE_FIELDS, grazing_frame, local_motion_matrix, square_frame, tilts_from_rotation
+from optics_twin.pose import (
+    POSE_FIELDS,
+    grazing_frame,
+    local_motion_matrix,
+    square_frame,
+    tilts_from_rotation,
+    turned_tilts,
+)
 from optics_twin.schema import (
     BeamlineError,
     BeamlineSpec,
@@ -140,6 +147,17 @@ class Beamline:
                 self._selection[j, dof.element_index, :] = self.motion[dof.element_index][
                     :, POSE_FIELDS.index(dof.field)
                 ]
+        # elements whose motors turn them about their own axes: (k, DOF index for tilt_x, tilt_y, tilt_z or None)
+        self._local_turns = []
+        for k, local in enumerate(self.motion_local):
+            columns = [
+                self.dof_names.index(f"{self.mirrors[k].name}.{f}")
+                if f"{self.mirrors[k].name}.{f}" in self.dof_names
+                else None
+                for f in ("tilt_x", "tilt_y", "tilt_z")
+            ]
+            if local and any(c is not None for c in columns):
+                self._local_turns.append((k, columns))
         self._shape_dofs = [
             (j, d.element_index, d.field, spec.elements[d.element_index].shape_target(d.field))
             for j, d in enumerate(self.dofs)
@@ -376,7 +394,21 @@ class Beamline:
             poses = poses + torch.einsum("bj,jkf->bkf", dofs, selection)
         if offsets is not None:
             poses = poses + torch.as_tensor(offsets, dtype=dtype, device=device)
+        if dofs is not None and self._local_turns:
+            poses = self.turn_locally(poses, dofs)
         return poses[:, :-1], poses[:, -1]
+
+    def turn_locally(self, poses: torch.Tensor, dofs: torch.Tensor) -> torch.Tensor:
+        """Poses (B, K + 1, 6) with the tilt DOFs of ``motion: local`` elements applied as turns about the
+        elements' own axes (exact compositions, :func:`optics_twin.pose.turned_tilts`); dofs (B, D)."""
+        rows = list(poses.unbind(1))
+        for k, columns in self._local_turns:
+            turns = torch.stack(
+                [dofs[:, j] if j is not None else torch.zeros_like(dofs[:, 0]) for j in columns], dim=-1
+            )
+            tilts = turned_tilts(rows[k][:, 3:], turns)
+            rows[k] = torch.cat([rows[k][:, :3], tilts], dim=-1)
+        return torch.stack(rows, dim=1)
 
     def pose_tensors(self, dtype=torch.float64, device=None) -> tuple[torch.Tensor, torch.Tensor]:
         """The nominal poses of the mirrors and the detector, (K + 1, 6) mm and degrees, and the motion

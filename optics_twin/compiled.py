@@ -57,10 +57,10 @@ class CompiledStates:
     ):
         if not buckets or any(b < 1 for b in buckets) or list(buckets) != sorted(set(buckets)):
             raise ValueError(f"buckets must be distinct positive batch sizes in ascending order, got {buckets}")
-        if any(d.is_shape for d in beamline.dofs):
+        if any(d.is_shape for d in beamline.dofs) or beamline._local_turns:
             raise BeamlineError(
-                f"{beamline.path}: the compiled tracer moves poses only; this beamline has shape DOFs "
-                f"({', '.join(d.name for d in beamline.dofs if d.is_shape)}): use Beamline.state"
+                f"{beamline.path}: the compiled tracer moves poses linearly only; this beamline has shape DOFs "
+                "or motors that turn elements about their own axes (motion: local): use Beamline.state"
             )
         self.beamline = beamline
         self.n_rays = n_rays or beamline.n_rays

@@ -135,21 +135,25 @@ def square_frame(arriving, up):
 
 
 def local_motion_matrix(tilts_deg) -> np.ndarray:
-    """The motion matrix (6, 6) of motors that move an element along and about its own axes, at its
-    nominal tilts (degrees): translations ``R @ [dx, dy, dz]`` (R its rotation), rotations the Jacobian of
-    the tilts under ``R @ Rx(da) @ Ry(db) @ Rz(dc)`` at zero (degrees per degree), from central
-    differences of 1e-4 degrees. Linear in the DOFs: exact for translations, and for rotations to second
-    order in the DOF (an error of about (DOF in rad)^2 / cos(tilt_y): 1e-8 rad for 0.1 mrad at 45 deg)."""
-    tilts = torch.as_tensor(np.asarray(tilts_deg, float), dtype=torch.float64)
-    rotation = rotation_matrix(tilts).numpy()
+    """The motion matrix (6, 6) of motors that move an element along its own axes, at its nominal tilts
+    (degrees): translations ``R @ [dx, dy, dz]`` (R its rotation: exact, linear). Its rotation block is
+    zero: turns about the element's own axes are composed exactly (:func:`turned_tilts`), as a linear
+    change of the tilts is only first-order right (and badly so near tilt_y = 90 degrees, where a
+    horizontally deflecting grazing mirror sits)."""
     matrix = np.zeros((6, 6))
-    matrix[:3, :3] = rotation
-    h = 1e-4
-    for j in range(3):
-        step = np.zeros(3)
-        step[j] = h
-        ahead = rotation @ rotation_matrix(torch.as_tensor(step)).numpy()
-        behind = rotation @ rotation_matrix(torch.as_tensor(-step)).numpy()
-        delta = np.array(tilts_from_rotation(ahead)) - np.array(tilts_from_rotation(behind))
-        matrix[3:, 3 + j] = ((delta + 180.0) % 360.0 - 180.0) / (2 * h)  # a wrap of atan2 is not a turn
+    matrix[:3, :3] = rotation_matrix(torch.as_tensor(np.asarray(tilts_deg, float))).numpy()
     return matrix
+
+
+def tilts_of(rotation: torch.Tensor) -> torch.Tensor:
+    """:func:`tilts_from_rotation` in torch, batched and differentiable: (..., 3, 3) -> (..., 3) degrees."""
+    b = torch.asin(torch.clamp(rotation[..., 0, 2], -1.0, 1.0))
+    a = torch.atan2(-rotation[..., 1, 2], rotation[..., 2, 2])
+    c = torch.atan2(-rotation[..., 0, 1], rotation[..., 0, 0])
+    return torch.rad2deg(torch.stack([a, b, c], dim=-1))
+
+
+def turned_tilts(tilts_deg: torch.Tensor, turns_deg: torch.Tensor) -> torch.Tensor:
+    """The tilts (..., 3) degrees of an element at ``tilts_deg`` turned about its own x, then new y, then
+    new z axes by ``turns_deg`` (..., 3) degrees: ``R(tilts) @ R(turns)``, exactly, differentiably."""
+    return tilts_of(rotation_matrix(tilts_deg) @ rotation_matrix(turns_deg))

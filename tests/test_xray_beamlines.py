@@ -155,8 +155,17 @@ def test_local_motion_moves_a_mirror_along_and_about_its_own_axes():
     poses, _ = beamline.poses(torch.as_tensor(dofs)[None])
     turned = rotation_matrix(poses[0, k, 3:]).numpy()
     expected = rotation @ rotation_matrix(torch.tensor([pitch, 0.0, 0.0], dtype=torch.float64)).numpy()
-    assert np.abs(turned - expected).max() < 1e-9  # second order: (5e-5 rad)^2
+    assert np.abs(turned - expected).max() < 1e-12  # an exact turn about its own sagittal axis
     assert (poses[0, k, :3] - nominal[:3]).abs().max().item() == 0.0
+    # m2 deflects horizontally: its tilt_y is 89.8 degrees, where a linear change of the tilts is wrong
+    k = 2
+    rotation = rotation_matrix(torch.as_tensor(beamline.nominal_poses[k, 3:])).numpy()
+    dofs[:] = 0
+    dofs[names.index("m2.tilt_x")] = pitch
+    poses, _ = beamline.poses(torch.as_tensor(dofs)[None])
+    turned = rotation_matrix(poses[0, k, 3:]).numpy()
+    expected = rotation @ rotation_matrix(torch.tensor([pitch, 0.0, 0.0], dtype=torch.float64)).numpy()
+    assert abs(beamline.nominal_poses[k, 4]) > 89 and np.abs(turned - expected).max() < 1e-12
 
 
 def test_numbers_with_units_are_mm_and_degrees():

@@ -124,7 +124,8 @@ class CalibrationModel:
                 self._add("source", "source.core_diameter", "mm", w.relative * 4, log=True)
         adjusted = {}
         for dof in bl.dofs:
-            if not dof.is_shape:  # a bender or slit gap moves no pose: it has no motion column
+            local_turn = bl.motion_local[dof.element_index] and dof.field.startswith("tilt")
+            if not dof.is_shape and not local_turn:  # benders, slit gaps and exact turns have no motion column
                 adjusted.setdefault(dof.element, []).append(dof.field)
         for element, fields in adjusted.items():
             for column in fields:
@@ -279,6 +280,9 @@ class CalibrationModel:
         owner = torch.zeros(len(pose_dofs), len(bl.mirrors), dtype=theta.dtype)
         owner[torch.arange(len(pose_dofs)), [bl.dofs[j].element_index for j in pose_dofs]] = 1.0
         mirror_poses = parts["mirror_poses"] + torch.einsum("bj,bjf,jk->bkf", dofs[:, pose_dofs], columns, owner)
+        if bl._local_turns:  # motors that turn an element about its own axes: exact compositions
+            padded = torch.cat([mirror_poses, mirror_poses.new_zeros(mirror_poses.shape[0], 1, 6)], dim=1)
+            mirror_poses = bl.turn_locally(padded.expand(n, -1, -1), dofs)[:, :-1]
         detector_pose = parts["detector_pose"].expand(n, 6)
         per_config = theta.ndim == 2
         mirrors = [
@@ -327,7 +331,7 @@ class CalibrationModel:
             name = element["name"]
             for field, value in parts["surfaces"].get(name, {}).items():
                 element[field] = float(value)
-            if element.get("adjust"):
+            if element.get("adjust") and element.get("motion") != "local":  # local motion is the mirror's own axes
                 matrix = parts["motion"][k].numpy()
                 if not np.array_equal(matrix, np.eye(6)):
                     element["motion"] = {"matrix": [[float(v) for v in row] for row in matrix]}
