@@ -223,3 +223,57 @@ def test_bad_calibration_input_exits_2_with_a_message(tmp_path, capsys, problem,
 def test_auto_convention_reads_system2_as_absolute(reference_dir):
     data = read_dataset(reference_dir / "system2_zemax.npz", optics_twin.load(SYSTEM2))
     assert data.convention == "absolute" and np.abs(np.median(data.dofs, 0)).max() < 0.5
+
+
+KB = REPO / "beamlines" / "kb_synchrotron.yaml"
+
+
+def test_calibration_recovers_a_kb_misalignment_and_bender_errors_from_50_measurements():
+    """Pitch and height errors of both KB mirrors (10 and 9 urad, 20 and 30 um) and both benders' image
+    distances (+-1 %), from 50 readings (40 fitted, 10 held out) of the exact camera at random DOF
+    settings within half their ranges: each error recovered to 1 % of itself."""
+    raw = raw_of(KB)
+    nominal = make_beamline(raw).nominal_poses
+    errors = {
+        "pose.m1.tilt_x": nominal[1, 3] + 0.0006,  # deg: m1's pitch (about its sagittal axis, global x)
+        "pose.m2.tilt_y": nominal[2, 4] - 0.0005,  # deg: m2's pitch (its sagittal axis is vertical)
+        "pose.m1.y": nominal[1, 1] + 0.02,  # mm: m1's height (along its normal)
+        "pose.m2.x": nominal[2, 0] - 0.03,  # mm: m2's (horizontal) height
+        "surface.m1.q": 1212.0,  # mm: the benders' image distances, 1 % off
+        "surface.m2.q": 792.0,
+    }
+    raw["rays"] = 1024
+    model = CalibrationModel(make_beamline(raw), n_rays=1024, only=tuple(errors))
+    theta = np.zeros(model.size)
+    drawing = model.physical(theta)
+    for name, value in errors.items():
+        p = model.parameters[model.names.index(name)]
+        theta[model.names.index(name)] = (
+            np.log(value / drawing[name][0]) if p.log else value - drawing[name][0]
+        ) / p.sigma
+    beamline = model.beamline
+    low, high = beamline.dof_bounds
+    dofs = np.random.default_rng(3).uniform(low / 2, high / 2, (50, len(low)))
+    with torch.no_grad():
+        states, valid = model.states(torch.as_tensor(theta), torch.as_tensor(dofs))
+    data = Dataset("<truth>", "0" * 64, "offsets", dofs, states.numpy(), valid.numpy())
+    result = calibrate(
+        beamline,
+        data,
+        groups=("poses", "surfaces"),
+        only=tuple(errors),
+        holdout=0.2,
+        n_rays=1024,
+        settings=FitSettings(restarts=0, iterations=80, prior_weight=0.001),
+        show_progress=False,
+        size_readout=False,
+    )
+    assert len(result.train) == 40
+    fitted = result.model.physical(result.fit.theta)
+    for name, truth in errors.items():
+        start, value, _ = fitted[name]
+        assert abs(value - truth) <= 0.01 * abs(truth - start), name
+    assert result.report["held_out"]["wmae_mean"] < 1e-5  # mm: the fitted twin predicts unseen readings
+    written = result.beamline  # an ordinary beamline file, with its fitted poses written out
+    again, _ = written.state(dofs[:5])
+    assert np.abs(again - states.numpy()[:5]).max() < 1e-5

@@ -70,18 +70,20 @@ def calibrate(
     show_progress: bool = True,
     command: str = "",
     size_readout: bool = True,
+    only: tuple[str, ...] | None = None,
 ) -> Calibration:
     """Fit ``beamline`` to ``data``; score the result on the held-out samples (the file's own ray count).
 
     With ``size_readout`` (the default) the semi-axes' residual after the geometry fit is fitted as a
     linear function of the DOFs and written into ``detector.readout`` (see
     :mod:`optics_twin.calibrate.size_readout`); the report gives the held-out error with and without it.
+    ``only``: patterns naming which of the groups' numbers to fit (:class:`CalibrationModel`).
     """
     settings = settings or FitSettings(seed=seed)
     train, held = split(len(data.dofs), holdout, seed, max_samples)
     fit_rows = train[data.valid[train]]
     model = CalibrationModel(
-        beamline, groups, widths or PriorWidths(), n_rays=min(n_rays or beamline.n_rays, beamline.n_rays)
+        beamline, groups, widths or PriorWidths(), n_rays=min(n_rays or beamline.n_rays, beamline.n_rays), only=only
     )
     result = fit_model(model, data.dofs[fit_rows], data.states[fit_rows], settings, show_progress)
     raw = model.to_spec_dict(result.theta)

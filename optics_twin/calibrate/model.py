@@ -22,6 +22,7 @@ come from autograd. ``to_spec(theta)`` writes the fitted numbers back into an or
 
 from __future__ import annotations
 
+import fnmatch
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -30,7 +31,7 @@ import torch
 from optics_twin.beamline import Beamline
 from optics_twin.ellipse import spot_stats
 from optics_twin.pose import POSE_FIELDS
-from optics_twin.source import GaussianBeam, differentiable_rays, transverse_frame
+from optics_twin.source import GaussianBeam, SynchrotronSource, differentiable_rays, transverse_frame
 from optics_twin.tracer import Mirror, trace
 
 GROUPS = ("poses", "detector", "surfaces", "source", "motion", "readout")
@@ -82,19 +83,25 @@ class CalibrationModel:
         groups: tuple[str, ...] = GROUPS,
         widths: PriorWidths = PriorWidths(),
         n_rays: int | None = None,
+        only: tuple[str, ...] | None = None,
     ):
+        """``only``: shell-style patterns (``pose.m1.tilt_x``, ``surface.*.q``): of the groups' numbers,
+        fit those whose names match one (default: all of them)."""
         unknown = set(groups) - set(GROUPS)
         if unknown:
             raise ValueError(f"unknown parameter groups {sorted(unknown)}; expected some of {', '.join(GROUPS)}")
         self.beamline, self.groups, self.widths = beamline, tuple(groups), widths
+        self.only = tuple(only) if only else None
         self.n_rays = n_rays or beamline.n_rays
         self.parameters: list[Parameter] = []
         self._build()
+        if not self.parameters:
+            raise ValueError(f"no parameter of the groups {list(groups)} matches {list(only or [])}")
         self._index = {p.name: i for i, p in enumerate(self.parameters)}
 
     # --- the parameter list ---------------------------------------------------------------------
     def _add(self, group, name, unit, sigma, log=False):
-        if group in self.groups:
+        if group in self.groups and (self.only is None or any(fnmatch.fnmatchcase(name, p) for p in self.only)):
             self.parameters.append(Parameter(name, group, unit, sigma, log))
 
     def _build(self) -> None:
@@ -117,6 +124,12 @@ class CalibrationModel:
             self._add("source", "source.waist", "mm", w.relative * 4, log=True)
             if bl.source.divergence > 0:
                 self._add("source", "source.divergence", "deg", w.relative * 4, log=True)
+        elif isinstance(bl.source, SynchrotronSource):
+            for k, axis in enumerate(("h", "v")):
+                if bl.source.size[k] > 0:
+                    self._add("source", f"source.size.{axis}", "mm", w.relative * 4, log=True)
+                if bl.source.divergence[k] > 0:
+                    self._add("source", f"source.divergence.{axis}", "deg", w.relative * 4, log=True)
         else:
             self._add("source", "source.half_angle.1", "deg", w.relative * 4, log=True)
             self._add("source", "source.half_angle.2", "deg", w.relative * 4, log=True)
@@ -232,6 +245,11 @@ class CalibrationModel:
         if isinstance(src, GaussianBeam):
             source["waist"] = value("source.waist", src.waist)
             source["divergence"] = value("source.divergence", src.divergence)
+        elif isinstance(src, SynchrotronSource):
+            source["size"] = stack(value(f"source.size.{a}", src.size[k]) for k, a in enumerate(("h", "v")))
+            source["divergence"] = stack(
+                value(f"source.divergence.{a}", src.divergence[k]) for k, a in enumerate(("h", "v"))
+            )
         else:
             halves = np.broadcast_to(src.half_angle, 2).astype(float)
             source["half_angle"] = stack(value(f"source.half_angle.{i + 1}", halves[i]) for i in range(2))
@@ -327,7 +345,8 @@ class CalibrationModel:
         raw = bl.spec.model_dump(mode="json", exclude_none=True, warnings=False)
         for k, element in enumerate(raw["elements"]):
             element["pose"] = {f: float(parts["mirror_poses"][k, j]) for j, f in enumerate(POSE_FIELDS)}
-            element.pop("along_beam", None)  # the poses written are global
+            for placed in ("along_beam", "grazing", "square_to_beam"):  # the poses written are global, tilts too
+                element.pop(placed, None)
             name = element["name"]
             for field, value in parts["surfaces"].get(name, {}).items():
                 element[field] = float(value)
@@ -337,6 +356,7 @@ class CalibrationModel:
                     element["motion"] = {"matrix": [[float(v) for v in row] for row in matrix]}
         raw["detector"]["pose"] = {f: float(parts["detector_pose"][j]) for j, f in enumerate(POSE_FIELDS)}
         raw["detector"].pop("along_beam", None)
+        raw["detector"].pop("square_to_beam", None)
         source = parts["source"]
         raw["source"]["position"] = [float(v) for v in source["position"]]
         direction = source["direction"] / torch.linalg.norm(source["direction"])
@@ -344,6 +364,9 @@ class CalibrationModel:
         if "waist" in source:
             raw["source"]["waist"] = float(source["waist"])
             raw["source"]["divergence"] = float(source["divergence"])
+        elif "size" in source:
+            raw["source"]["size"] = [float(v) for v in source["size"]]
+            raw["source"]["divergence"] = [float(v) for v in source["divergence"]]
         else:
             raw["source"]["half_angle"] = [float(v) for v in source["half_angle"]]
             raw["source"]["core_diameter"] = float(source["core_diameter"])
