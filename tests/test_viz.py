@@ -105,7 +105,9 @@ def test_layout_names_do_not_overlap_mirrors_are_outlines_and_the_spot_panel_is_
     spot_ax = fig.axes[2]
     stats = beamline.spot().stats
     cx, cy, major = float(stats.state[0, 0]), float(stats.state[0, 1]), float(stats.major[0])
-    (x0, x1), (y0, y1) = spot_ax.get_xlim(), spot_ax.get_ylim()
+    scale = 1e3 if "(um)" in spot_ax.get_xlabel() else 1.0  # a micrometre spot is drawn in um
+    assert (scale == 1e3) == (major < 0.025)
+    (x0, x1), (y0, y1) = (tuple(v / scale for v in lim) for lim in (spot_ax.get_xlim(), spot_ax.get_ylim()))
     assert x0 < cx - major and cx + major < x1 and y0 < cy - major and cy + major < y1  # the ellipse is in view
     assert x1 - x0 < 0.5 * beamline.detector.width  # and fills the panel, not lost in the sensor
     plt.close(fig)
@@ -135,3 +137,37 @@ def test_episode_recording_has_steps_metrics_dofs_and_attention(tmp_path):
     assert steps == {0, 1, 2, 3}
     bars = [row for b in entities["/attention"] for row in b.column("BarChart:values").to_pylist()]
     assert len(bars) == 3
+
+
+KB = REPO / "beamlines" / "kb_synchrotron.yaml"
+
+
+def test_a_grazing_beamline_is_drawn_readably(tmp_path):
+    """The optics at the end of 30 m of drift get a second row stretched across the beam, in which the
+    beam is seen to turn at each 3 mrad mirror; the micrometre focus is drawn in um; the recording has the
+    stretched 2-D views, and a paper beamline has none of them."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from viz.layout import draw
+
+    beamline = optics_twin.load(KB)
+    fig = draw(beamline)
+    axes = fig.get_axes()
+    titles = [ax.get_title() for ax in axes]
+    assert any("the optics, side" in t for t in titles) and any("the optics, top" in t for t in titles)
+    side = next(ax for ax in axes if "the optics, side" in ax.get_title())
+    low, high = side.get_ylim()
+    assert high - low < 20  # mm across: stretched to the beam, where the first row spans the mirrors' widths
+    deflection = 2 * 3e-3 * (31_200 - 30_000)  # m1 turns the beam up by 6 mrad: 7 mm at the camera
+    assert high - low > deflection
+    spot_axis = next(ax for ax in axes if ax.get_title().startswith("detector spot"))
+    assert "(um)" in spot_axis.get_xlabel() and "um" in spot_axis.get_title()
+    path = tmp_path / "kb.rrd"
+    assert trace_main([str(KB), "--save", str(path)]) == 0
+    entities = read_rrd(path)
+    assert "/optics/side/mirrors" in entities and "/optics/top/rays/arrived" in entities
+    paper = tmp_path / "system2.rrd"
+    assert trace_main([str(SYSTEM2), "--save", str(paper)]) == 0
+    assert not any(e.startswith("/optics") for e in read_rrd(paper))
+    assert not any("the optics" in ax.get_title() for ax in draw(optics_twin.load(SYSTEM2)).get_axes())

@@ -4,6 +4,9 @@
 
 Top view: global x against z; side view: global y against z (mm), each zoomed to the beam and the
 optics (a view more than six times longer than wide is stretched, and its axis says "not to scale").
+Where the optics sit at the end of a long drift (an X-ray beamline), a second row shows their region
+alone, stretched across the beam, so that a mirror at 3 mrad is seen to deflect it; a micrometre
+spot is drawn in um.
 Mirrors are drawn as the outline of their real surface within the aperture, named without two names
 overlapping; rays are coloured by fate (green arrived, orange lost). The third panel is the detector
 zoomed to the spot (mm), with the hits and the 2-sigma ellipse, and the whole sensor in an inset.
@@ -23,7 +26,7 @@ from optics_twin.beamline import Beamline, load
 from optics_twin.pose import rotation_matrix
 from optics_twin.schema import BeamlineError
 from optics_twin.trace import parse_settings
-from viz.meshes import detector_mesh, mirror_mesh
+from viz.meshes import detector_mesh, mirror_mesh, optics_window
 from viz.rerun_log import ray_strips
 
 
@@ -90,15 +93,18 @@ def _place_labels(ax, labels: list[tuple[str, np.ndarray, str]]) -> None:
 def _spot_panel(ax, beamline: Beamline, spot) -> None:
     """The detector zoomed to the spot (hits and the 2-sigma ellipse), the whole sensor in an inset."""
     arrived = spot.result.arrived[0].numpy()
-    u, v = spot.result.u[0].numpy()[arrived], spot.result.v[0].numpy()[arrived]
-    w, h = beamline.detector.width, beamline.detector.height
+    stats = spot.stats
+    major = float(stats.major[0]) if bool(stats.valid[0]) else 1.0
+    # a micrometre spot (an X-ray focus) is drawn and labelled in um, everything else in mm
+    scale, unit = (1e3, "um") if major < 0.025 else (1.0, "mm")
+    u, v = spot.result.u[0].numpy()[arrived] * scale, spot.result.v[0].numpy()[arrived] * scale
+    w, h = beamline.detector.width * scale, beamline.detector.height * scale
     sensor = plt.Rectangle((-w / 2, -h / 2), w, h, fill=False, color="tab:blue")
     ax.add_patch(sensor)
     ax.plot(u, v, ".", ms=1.5, color="tab:green", alpha=0.5)
-    stats = spot.stats
     ax.set_aspect("equal")
-    ax.set_xlabel("detector x (mm)")
-    ax.set_ylabel("detector y (mm)")
+    ax.set_xlabel(f"detector x ({unit})")
+    ax.set_ylabel(f"detector y ({unit})")
     if not bool(stats.valid[0]):
         ax.set_title("detector: beam lost", color="tab:red")
         ax.set_xlim(-w / 2 * 1.05, w / 2 * 1.05)
@@ -106,14 +112,18 @@ def _spot_panel(ax, beamline: Beamline, spot) -> None:
         return
     t = np.linspace(0, 2 * np.pi, 100)
     c, s = np.cos(np.radians(float(stats.angle_deg[0]))), np.sin(np.radians(float(stats.angle_deg[0])))
-    ex, ey = float(stats.major[0]) * np.cos(t), float(stats.minor[0]) * np.sin(t)
-    cx, cy, a, b = stats.state[0].tolist()
+    ex, ey = float(stats.major[0]) * scale * np.cos(t), float(stats.minor[0]) * scale * np.sin(t)
+    cx, cy, a, b = (scale * v for v in stats.state[0].tolist())
     ax.plot(cx + c * ex - s * ey, cy + s * ex + c * ey, color="goldenrod", lw=1.5)
     ax.plot([cx], [cy], "+", color="goldenrod", ms=8)
-    half = max(2.0 * float(stats.major[0]), 0.02)  # mm: the spot fills the middle of the panel
+    half = max(2.0 * major * scale, 0.02 * (scale if unit == "mm" else 0.1))  # the spot fills the middle
     ax.set_xlim(cx - half, cx + half)
     ax.set_ylim(cy - half, cy + half)
-    ax.set_title(f"detector spot (mm)\nc = ({cx:+.3f}, {cy:+.3f}), a = {a:.3f}, b = {b:.3f}", fontsize=9)
+    digits = 2 if unit == "um" else 3
+    ax.set_title(
+        f"detector spot ({unit})\nc = ({cx:+.{digits}f}, {cy:+.{digits}f}), a = {a:.{digits}f}, b = {b:.{digits}f}",
+        fontsize=9,
+    )
     inset = ax.inset_axes([0.68, 0.68, 0.3, 0.3 * h / w if w >= h else 0.3])
     inset.add_patch(plt.Rectangle((-w / 2, -h / 2), w, h, fill=False, color="tab:blue"))
     inset.plot([cx], [cy], "o", color="goldenrod", ms=3)
@@ -124,52 +134,89 @@ def _spot_panel(ax, beamline: Beamline, spot) -> None:
     inset.set_title(f"sensor {w:g} x {h:g}", fontsize=7)
 
 
+def _view(ax, beamline, strips, mirrors, detector, source, axis: int, label: str, window=None):
+    """One projection (global ``axis`` against z) of rays, mirror outlines and the sensor; with ``window``
+    (z limits, mm) only what lies in it sets the limits, stretched across: where a grazing mirror is seen
+    to deflect the beam. Returns the labels to place once the layout is final."""
+    seen = [] if window is not None else [source[None, [2, axis]]]
+
+    def keep(points):
+        if window is None:
+            seen.append(points)
+            return
+        inside = (points[:, 0] >= window[0]) & (points[:, 0] <= window[1])
+        if inside.any():
+            seen.append(points[inside])
+
+    for key, batch in strips.items():
+        color = "tab:green" if key == "arrived" else "tab:orange"
+        for points in batch:
+            ax.plot(points[:, 2], points[:, axis], color=color, lw=0.4, alpha=0.6)
+            keep(points[:, [2, axis]])
+    labels = []
+    for mirror, pose in zip(beamline.mirrors, mirrors, strict=True):
+        outline = _outline(_placed(mirror_mesh(mirror, resolution=12).vertices, pose)[:, [2, axis]])
+        ax.fill(
+            outline[:, 0],
+            outline[:, 1],
+            facecolor="0.85",
+            edgecolor="0.3",
+            lw=1.2,
+            alpha=0.8 if window is None else 0.35,
+        )
+        if window is None:
+            seen.append(outline)
+        labels.append((mirror.name, pose[[2, axis]], "black"))
+    sensor = _placed(detector_mesh(beamline.detector.width, beamline.detector.height).vertices, detector)
+    corners = sensor[[0, 1, 2, 3, 0]][:, [2, axis]]
+    ax.plot(corners[:, 0], corners[:, 1], color="tab:blue", lw=1.5)
+    keep(corners)
+    labels.append((beamline.detector.name, detector[[2, axis]], "tab:blue"))
+    if window is None:
+        ax.plot(source[2], source[axis], "k*", ms=8)
+    horizontal, vertical = _bounds(seen)
+    if window is not None:
+        horizontal = window
+    span = (horizontal[1] - horizontal[0], vertical[1] - vertical[0])
+    to_scale = window is None and max(span) / min(span) <= 6  # an equal-aspect view of a long, flat beamline is a line
+    if to_scale:  # equal aspect: matplotlib widens the shorter range around what is drawn
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.margins(0.06)
+    else:
+        ax.set_xlim(*horizontal)
+        ax.set_ylim(*vertical)
+    ax.set_xlabel("z (mm)")
+    ax.set_ylabel(label if to_scale else f"{label}, not to scale")
+    ax.grid(alpha=0.2)
+    return labels
+
+
 def draw(beamline: Beamline, offsets=None, max_rays: int = 60):
-    """The figure (top view, side view, detector) for one configuration."""
+    """The figure (top view, side view, detector) for one configuration; for a beamline whose optics sit
+    at the end of a long drift (X-ray), a second row shows the optics' region stretched across."""
     spot = beamline.spot(offsets=offsets, paths=True)
     mirrors, detector = (p[0].numpy() for p in beamline.poses(offsets=offsets))
     strips = ray_strips(beamline, spot, max_rays=max_rays)
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), gridspec_kw={"width_ratios": [2, 2, 1.2]})
-    names = []  # per view: (name, point, colour), placed last
     source = np.asarray(beamline.source.position, dtype=float)
-    for ax, (axis, label) in zip(axes[:2], ((0, "x (mm)"), (1, "y (mm)")), strict=True):
-        seen = [source[None, [2, axis]]]
-        for key, batch in strips.items():
-            color = "tab:green" if key == "arrived" else "tab:orange"
-            for points in batch:
-                ax.plot(points[:, 2], points[:, axis], color=color, lw=0.4, alpha=0.6)
-                seen.append(points[:, [2, axis]])
-        labels = []
-        for mirror, pose in zip(beamline.mirrors, mirrors, strict=True):
-            outline = _outline(_placed(mirror_mesh(mirror, resolution=12).vertices, pose)[:, [2, axis]])
-            ax.fill(outline[:, 0], outline[:, 1], facecolor="0.85", edgecolor="0.3", lw=1.2)
-            seen.append(outline)
-            labels.append((mirror.name, pose[[2, axis]], "black"))
-        sensor = _placed(detector_mesh(beamline.detector.width, beamline.detector.height).vertices, detector)
-        corners = sensor[[0, 1, 2, 3, 0]][:, [2, axis]]
-        ax.plot(corners[:, 0], corners[:, 1], color="tab:blue", lw=1.5)
-        seen.append(corners)
-        labels.append((beamline.detector.name, detector[[2, axis]], "tab:blue"))
-        ax.plot(source[2], source[axis], "k*", ms=8)
-        horizontal, vertical = _bounds(seen)
-        span = (horizontal[1] - horizontal[0], vertical[1] - vertical[0])
-        to_scale = max(span) / min(span) <= 6  # an equal-aspect view of a long, flat beamline is a line
-        if to_scale:  # equal aspect: matplotlib widens the shorter range around what is drawn
-            ax.set_aspect("equal", adjustable="datalim")
-            ax.margins(0.06)
-        else:
-            ax.set_xlim(*horizontal)
-            ax.set_ylim(*vertical)
-        ax.set_xlabel("z (mm)")
-        ax.set_ylabel(label if to_scale else f"{label}, not to scale")
-        ax.grid(alpha=0.2)
-        names.append(labels)
-    axes[0].set_title(f"{beamline.name}: top view")
-    axes[1].set_title("side view")
-    _spot_panel(axes[2], beamline, spot)
+    window = optics_window(mirrors, detector, source)
+    rows = 1 if window is None else 2
+    fig = plt.figure(figsize=(15, 4.8 * rows))
+    grid = fig.add_gridspec(rows, 3, width_ratios=[2, 2, 1.2])
+    views = [(fig.add_subplot(grid[r, c]), r) for r in range(rows) for c in range(2)]
+    spot_ax = fig.add_subplot(grid[:, 2])
+    names = []  # per view: (name, point, colour), placed last
+    for k, (ax, row) in enumerate(views):
+        axis, label = ((0, "x (mm)"), (1, "y (mm)"))[k % 2]
+        names.append(_view(ax, beamline, strips, mirrors, detector, source, axis, label, window if row else None))
+    views[0][0].set_title(f"{beamline.name}: top view")
+    views[1][0].set_title("side view")
+    if window is not None:
+        views[2][0].set_title("the optics, top (stretched across the beam)")
+        views[3][0].set_title("the optics, side (stretched across the beam)")
+    _spot_panel(spot_ax, beamline, spot)
     fig.tight_layout()
     fig.canvas.draw()  # fixes the equal-aspect limits, so the labels are measured where they will be
-    for ax, labels in zip(axes[:2], names, strict=True):
+    for (ax, _), labels in zip(views, names, strict=True):
         _place_labels(ax, labels)
     return fig
 

@@ -55,3 +55,15 @@ def detector_mesh(width: float, height: float) -> trimesh.Trimesh:
     hx, hy = 0.5 * width, 0.5 * height
     vertices = np.array([[-hx, -hy, 0.0], [hx, -hy, 0.0], [hx, hy, 0.0], [-hx, hy, 0.0]])
     return trimesh.Trimesh(vertices=vertices, faces=np.array([[0, 1, 2], [0, 2, 3]]), process=False)
+
+
+def optics_window(mirrors: np.ndarray, detector: np.ndarray, source: np.ndarray) -> tuple[float, float] | None:
+    """The z range (mm) of the optics and the detector (poses (K, 6) and (6,), the source's position (3,)),
+    when they fill less than a third of the beamline's length (an X-ray beamline: tens of metres of drift,
+    then a metre of optics), else None: the region a drawing stretches across the beam."""
+    z = np.r_[mirrors[:, 2], detector[2]]
+    length = abs(detector[2] - source[2])
+    if len(mirrors) == 0 or length <= 0 or (z.max() - z.min()) > length / 3:
+        return None
+    pad = 0.15 * max(z.max() - z.min(), 1.0)
+    return z.min() - pad, z.max() + pad

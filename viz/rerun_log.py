@@ -6,6 +6,8 @@ Entities (all lengths mm, world frame right-handed as the YAML's):
   real shape within its aperture); ``world/beamline/<detector>/sensor``; ``world/source``.
 * ``world/rays/arrived`` and ``world/rays/lost_at_<element>``: one ``LineStrips3D`` batch each, rays
   coloured by fate (green arrived, red-orange lost), capped at ``max_rays`` rays drawn.
+* ``optics/top``, ``optics/side``: for an X-ray beamline (optics at the end of a long drift), its rays
+  and mirrors in 2-D, stretched across the beam so that a grazing mirror's deflection shows.
 * ``detector/hits`` (points), ``detector/ellipse`` (the 2-sigma spot ellipse), ``detector/target``,
   ``detector/sensor`` (outline) and ``detector/image`` (hit histogram on the YAML's pixel grid), in
   detector mm with y drawn upwards.
@@ -31,7 +33,7 @@ import torch
 from optics_twin.beamline import Beamline, Spot
 from optics_twin.pose import rotation_matrix
 from optics_twin.schema import BeamlineError
-from viz.meshes import detector_mesh, mirror_mesh
+from viz.meshes import detector_mesh, mirror_mesh, optics_window
 
 ARRIVED = (80, 200, 120)
 LOST = (235, 110, 60)
@@ -39,9 +41,15 @@ MIRROR = (170, 185, 205)
 SENSOR = (90, 120, 230)
 
 
-def blueprint(episode: bool = False) -> rrb.Blueprint:
-    """3D beamline on the left; the detector (and for episodes, WMAE and attention) on the right."""
+def blueprint(episode: bool = False, optics: bool = False) -> rrb.Blueprint:
+    """3D beamline on the left; the detector (and for episodes, WMAE and attention) on the right; with
+    ``optics``, the optics' region of an X-ray beamline drawn stretched across the beam."""
     right = [rrb.Spatial2DView(origin="detector", name="detector (mm, y up)")]
+    if optics:
+        right += [
+            rrb.Spatial2DView(origin="optics/top", name="optics from above (z, x stretched)"),
+            rrb.Spatial2DView(origin="optics/side", name="optics from the side (z, y stretched)"),
+        ]
     if episode:
         right += [
             rrb.TimeSeriesView(origin="metrics", name="WMAE (mm)"),
@@ -56,13 +64,15 @@ def blueprint(episode: bool = False) -> rrb.Blueprint:
     )
 
 
-def open_recording(name: str, save: str | Path | None = None, spawn: bool = False, episode: bool = False):
+def open_recording(
+    name: str, save: str | Path | None = None, spawn: bool = False, episode: bool = False, optics: bool = False
+):
     """A recording stream that writes ``save`` (.rrd) and/or spawns a viewer, with the default blueprint."""
     rec = rr.RecordingStream(application_id="optics_twin", recording_id=name)
     if save is not None:
-        rec.save(str(save), default_blueprint=blueprint(episode))
+        rec.save(str(save), default_blueprint=blueprint(episode, optics))
     if spawn:
-        _spawn_viewer(rec, blueprint(episode))
+        _spawn_viewer(rec, blueprint(episode, optics))
     return rec
 
 
@@ -160,6 +170,37 @@ def log_rays(rec, beamline: Beamline, spot: Spot, index: int = 0, max_rays: int 
     return {k: len(v) for k, v in strips.items()}
 
 
+def log_optics_views(rec, beamline: Beamline, spot: Spot, mirror_poses, window, max_rays: int = 200) -> None:
+    """``optics/top`` and ``optics/side``: the rays and mirror outlines in the optics' region (``window``,
+    z limits in mm) as 2-D strips, z along and the transverse coordinate stretched so that the region
+    drawn is a third as tall as it is long: where a grazing mirror is seen to deflect the beam. The
+    stretch factor is in each entity's label."""
+    strips = ray_strips(beamline, spot, max_rays=max_rays)
+    rays = [p for batch in strips.values() for p in batch]
+    for view, axis in (("top", 0), ("side", 1)):
+        clipped = [p[p[:, 2] >= window[0] - 0.5 * (window[1] - window[0])] for p in rays]
+        clipped = [p for p in clipped if len(p) >= 2]
+        inside = np.concatenate([p[:, axis] for p in clipped]) if clipped else np.zeros(1)
+        stretch = (window[1] - window[0]) / 3.0 / max(float(np.ptp(inside)), 1e-3)
+        for key, batch in strips.items():
+            lines = [np.column_stack([p[:, 2], -stretch * p[:, axis]]) for p in batch if len(p) >= 2]
+            color = ARRIVED if key == "arrived" else LOST
+            rec.log(f"optics/{view}/rays/{key}", rr.LineStrips2D(lines, colors=color), static=True)
+        outlines = []
+        for mirror, pose in zip(beamline.mirrors, mirror_poses, strict=True):
+            points = mirror_mesh(mirror, resolution=8).vertices
+            placed = points @ rotation_matrix(torch.as_tensor(pose[3:6])).numpy().T + pose[:3]
+            order = np.argsort(placed[:, 2])
+            outlines.append(np.column_stack([placed[order, 2], -stretch * placed[order, axis]]))
+        rec.log(
+            f"optics/{view}/mirrors",
+            rr.LineStrips2D(
+                outlines, colors=MIRROR, labels=[f"{m.name} (across x{stretch:.3g})" for m in beamline.mirrors]
+            ),
+            static=True,
+        )
+
+
 def _ellipse(cx, cy, major, minor, angle_deg, n=96) -> np.ndarray:
     t = np.linspace(0, 2 * np.pi, n)
     c, s = math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))
@@ -212,9 +253,13 @@ def record_trace(
 ) -> dict:
     """Trace one configuration with paths and log it all; return counts of what was logged."""
     spot = beamline.spot(offsets=offsets, n_rays=n_rays, seed=seed, paths=True)
-    rec = open_recording(f"trace-{beamline.name}", save=save, spawn=spawn)
+    mirror_poses, detector_pose = _element_poses(beamline, offsets=offsets)
+    window = optics_window(mirror_poses, detector_pose, np.asarray(beamline.source.position, float))
+    rec = open_recording(f"trace-{beamline.name}", save=save, spawn=spawn, optics=window is not None)
     log_beamline(rec, beamline, offsets=offsets)
     strips = log_rays(rec, beamline, spot, max_rays=max_rays)
     hits = log_detector(rec, beamline, spot)
+    if window is not None:
+        log_optics_views(rec, beamline, spot, mirror_poses, window, max_rays)
     close_recording(rec)
     return {"strips": strips, "hits": hits, "spot": spot}
