@@ -378,12 +378,18 @@ def random_settings(beamline, count: int, seed: int = 0) -> np.ndarray:
     return np.vstack([np.zeros(len(low)), rng.uniform(low, high, (count, len(low)))])
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line parser (also used by the docs tests to check every documented command)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("beamlines", nargs="*", default=list(EXAMPLES), help="beamline YAML files")
     parser.add_argument("--settings", type=int, default=50, help="random DOF settings beside the nominal one")
     parser.add_argument("--rays", type=int, default=2000, help="rays per setting")
     parser.add_argument("--seed", type=int, default=0, help="seed of the settings and of the rays")
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     try:
         _xrt()

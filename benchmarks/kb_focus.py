@@ -279,7 +279,8 @@ def reached_at(readings: np.ndarray, best: float) -> np.ndarray:
     return np.where(good.any(1), first, 0)
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line parser (also used by the docs tests to check every documented command)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--starts", type=int, default=100, help="random starting bender settings")
     parser.add_argument("--budget", type=int, default=30, help="measurements per start (its own reading first)")
@@ -290,6 +291,11 @@ def main(argv=None) -> int:
     parser.add_argument("--machine", choices=["xrt", "twin"], default="xrt")
     parser.add_argument("--out", default="results/kb_focus", help="folder for table.md, measurements.csv/png")
     parser.add_argument("--quick", action="store_true", help="3 starts, budget 8: a check that it runs")
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     if args.quick:
         args.starts, args.budget, args.blop_starts = 3, 8, 2

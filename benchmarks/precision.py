@@ -35,9 +35,15 @@ def traced(beamline, dtype):
     return result, stats.state[0].double().numpy()
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line parser (also used by the docs tests to check every documented command)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("beamlines", nargs="*", default=DEFAULT)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     print(f"{'beamline':>22} {'arrived 64/32':>15} {'hit diff (mm)':>14} {'state diff (mm)':>16} {'a, b (mm)':>20}")
     for path in args.beamlines:

@@ -39,6 +39,8 @@ def documented_commands():
                         if tokens[2] in MODULES:
                             module = tokens[2] + (".__main__" if tokens[2] == "optics_twin.calibrate" else "")
                             commands.append((doc.name, module, tokens[3:]))
+                        elif tokens[2].startswith("benchmarks."):
+                            commands.append((doc.name, tokens[2], tokens[3:]))
                     elif len(tokens) >= 2 and tokens[0].endswith("python") and tokens[1].startswith("benchmarks/"):
                         commands.append((doc.name, tokens[1].removesuffix(".py").replace("/", "."), tokens[2:]))
     return commands
