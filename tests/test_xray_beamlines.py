@@ -236,3 +236,21 @@ def test_float32_is_refused_on_grazing_optics_and_says_why():
     paper = optics_twin.load(REPO / "beamlines" / "system1.yaml")  # normal-incidence optics stay allowed
     states, valid = paper.state(np.zeros((1, len(paper.dofs))), dtype=torch.float32)
     assert valid.all()
+
+
+def test_the_agent_trains_and_the_environment_steps_on_an_x_ray_beamline(tmp_path, capsys):
+    """The paper's agent and environment take an X-ray beamline unchanged: benders, slits and local
+    motion are DOFs like any other (a tiny training run, its checkpoint evaluated)."""
+    import json
+
+    from rl.evaluate import main as evaluate_main
+    from rl.train import train
+    from tests.conftest import tiny_train_config
+
+    train(tiny_train_config(tmp_path / "run", beamline=str(KB)))
+    best = tmp_path / "run" / "best.pt"
+    assert best.exists()
+    args = [str(best), "--episodes", "8", "--max-steps", "5", "--seed", "0", "--json", "--out", str(tmp_path / "e.csv")]
+    assert evaluate_main(args) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["episodes"] == 8 and 0.0 <= summary["coverage"] <= 1.0
