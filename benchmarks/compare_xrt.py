@@ -24,6 +24,7 @@ import math
 import sys
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -385,6 +386,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--settings", type=int, default=50, help="random DOF settings beside the nominal one")
     parser.add_argument("--rays", type=int, default=2000, help="rays per setting")
     parser.add_argument("--seed", type=int, default=0, help="seed of the settings and of the rays")
+    parser.add_argument(
+        "--blop-widths",
+        metavar="FOLDER",
+        help="instead: the spot widths of kb_blop.yaml against each bender, beside blop's own xrt model "
+        "(xrt's ToroidMirror), written to FOLDER/blop_widths.{md,png}",
+    )
     return parser
 
 
@@ -393,6 +400,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         _xrt()
+        if args.blop_widths:
+            return write_blop_widths(Path(args.blop_widths), args.rays * 10, args.seed)
         for path in args.beamlines:
             beamline = optics_twin.load(path)
             start = time.perf_counter()
@@ -416,10 +425,6 @@ def main(argv=None) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 2
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
 
 
 def blop_model():
@@ -471,3 +476,54 @@ def blop_widths(radii, n_rays: int = 20000, seed: int = 0):
         a_xrt, b_xrt = 2 * local.x[good].std(), 2 * local.z[good].std()
         rows.append((r1, r2, states[0, 2], states[0, 3], a_xrt, b_xrt))
     return np.array(rows)
+
+
+def write_blop_widths(out: Path, n_rays: int, seed: int) -> int:
+    """Sweep each bender over blop's tutorial range with the other at the file's value; write the twin's
+    and xrt's (blop's model) 2-sigma widths side by side (mm) as a table and a plot."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    r1s, r2s = np.linspace(25_000, 45_000, 11), np.linspace(15_000, 35_000, 11)
+    vertical = blop_widths([(r, 21_035.0) for r in r1s], n_rays, seed)
+    horizontal = blop_widths([(38_245.0, r) for r in r2s], n_rays, seed)
+    lines = [
+        "| R1 (mm) | R2 (mm) | a twin | a xrt | b twin | b xrt | max difference (mm) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    worst = 0.0
+    for row in np.vstack([vertical, horizontal]):
+        diff = max(abs(row[2] - row[4]), abs(row[3] - row[5]))
+        worst = max(worst, diff)
+        lines.append(
+            f"| {row[0]:.0f} | {row[1]:.0f} | {row[2]:.5f} | {row[4]:.5f} | {row[3]:.5f} | {row[5]:.5f} | {diff:.1e} |"
+        )
+    (out / "blop_widths.md").write_text("\n".join(lines) + "\n")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for ax, rows, k, label in (
+        (axes[0], vertical, 0, "R1 (vertical bender, mm)"),
+        (axes[1], horizontal, 1, "R2 (horizontal bender, mm)"),
+    ):
+        ax.plot(rows[:, k], rows[:, 2], "o-", label="a, twin")
+        ax.plot(rows[:, k], rows[:, 4], "x--", label="a, xrt (blop's model)")
+        ax.plot(rows[:, k], rows[:, 3], "o-", label="b, twin")
+        ax.plot(rows[:, k], rows[:, 5], "x--", label="b, xrt (blop's model)")
+        ax.set_xlabel(label)
+        ax.set_ylabel("2-sigma half-width on the screen (mm)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(
+        f"blop's KB beamline: spot widths against each bender ({n_rays} rays; largest difference {worst:.1e} mm)"
+    )
+    fig.tight_layout()
+    fig.savefig(out / "blop_widths.png", dpi=120)
+    print(f"largest difference of a width, twin against blop's xrt model: {worst:.2e} mm")
+    print(f"wrote {out / 'blop_widths.md'}, {out / 'blop_widths.png'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
