@@ -19,7 +19,8 @@ facility's EPICS motors and area detectors have mature ophyd classes (``EpicsMot
 * :class:`TwinCamera`: on ``trigger()`` it traces the optics where the motors really put them, renders
   the hits on the detector's pixel grid with a :class:`~optics_twin.camera.CameraModel` and fits the
   spot (:func:`~optics_twin.camera.fit_spot`); it reads ``cx``, ``cy``, ``a``, ``b`` (mm), ``beam``
-  (1 or 0), the signal, whether it saturated or was clipped, and (not in event documents: 10^6 pixels)
+  (1 or 0), the flux (the fraction of launched rays on the sensor: what slits trade), the signal,
+  whether it saturated or was clipped, and (not in event documents: 10^6 pixels)
   the last image.
 
 Units: motors in the DOF's unit (mm for x, y, z, degrees for tilts); the camera's state in mm.
@@ -79,6 +80,7 @@ class TwinCamera(Device):
     a = Component(Signal, value=0.0, kind=Kind.hinted)
     b = Component(Signal, value=0.0, kind=Kind.hinted)
     beam = Component(Signal, value=0, kind=Kind.normal)
+    flux = Component(Signal, value=0.0, kind=Kind.normal)  # the fraction of launched rays on the sensor
     signal = Component(Signal, value=0.0, kind=Kind.normal)
     saturated = Component(Signal, value=0, kind=Kind.normal)
     clipped = Component(Signal, value=0, kind=Kind.normal)
@@ -116,6 +118,7 @@ class TwinCamera(Device):
         for name, value in zip(("cx", "cy", "a", "b"), state, strict=True):
             getattr(self, name).put(float(value) if beam else 0.0)
         self.beam.put(int(beam))
+        self.flux.put(float(spot.stats.arrived[0]) / spot.launched)
         self.signal.put(float(signal))
         self.saturated.put(int(saturated))
         self.clipped.put(int(clipped))

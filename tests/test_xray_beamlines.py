@@ -254,3 +254,17 @@ def test_the_agent_trains_and_the_environment_steps_on_an_x_ray_beamline(tmp_pat
     assert evaluate_main(args) == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert summary["episodes"] == 8 and 0.0 <= summary["coverage"] <= 1.0
+
+
+def test_the_ophyd_devices_move_benders_and_slits_and_read_the_flux():
+    from optics_twin.devices import SimulatedBeamline
+
+    sim = SimulatedBeamline.from_yaml(KB, exact=True)
+    assert sim.motors["m1.q"].egu == "mm" and sim.motors["m1.q"].limits == (-100.0, 100.0)
+    sim.camera.trigger()
+    full = sim.camera.flux.get()
+    sim.motors["slit.width"].set(-0.3).wait(timeout=5)  # close the horizontal gap from 0.7 to 0.4 mm
+    sim.camera.trigger()
+    assert 0 < sim.camera.flux.get() < full
+    states, _ = sim.beamline.state(sim.camera.dofs()[None], flux=True)
+    assert sim.camera.flux.get() == pytest.approx(states[0, 4])
