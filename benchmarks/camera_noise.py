@@ -27,7 +27,7 @@ from optics_twin.backends import RaytraceBackend
 from optics_twin.beamline import load
 from optics_twin.camera import CameraModel
 from optics_twin.devices import SimulatedBeamline
-from rl.bluesky_demo import make_aligner
+from rl.aligners import make_aligner
 from rl.env import AlignmentTask
 from rl.evaluate import evaluation_pairs
 from rl.plans import align

@@ -30,7 +30,7 @@ import numpy as np
 import torch
 
 import optics_twin
-from optics_twin.errors import OpticsTwinError
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.pose import rotation_matrix, tilts_from_rotation
 from optics_twin.surfaces import Ellipsoid, EllipticCylinder, Paraboloidal, Plane, Slit, Toroid
 
@@ -422,8 +422,7 @@ def main(argv=None) -> int:
             fates = np.mean([r.same_fate for r in results])
             print(f"same fate (lost at the same element, or arrived in both): {fates:.4f} of rays")
     except OpticsTwinError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+        return error_exit(error)
     return 0
 
 

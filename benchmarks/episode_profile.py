@@ -22,7 +22,7 @@ import torch
 
 from optics_twin import cli
 from optics_twin.backends import make_backend
-from optics_twin.schema import BeamlineError
+from optics_twin.errors import OpticsTwinError, error_exit
 from rl.aligners.policy import PolicyView
 from rl.env import AlignmentTask
 from rl.evaluate import run_episodes
@@ -91,9 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         agent, saved = load_agent(args.checkpoint)
         result = profile(agent, saved["config"], args.pairs, args.steps, args.seed)
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     centre, size, total = result["centre"], result["size"], result["total"]
     print(f"{args.checkpoint}: {args.pairs} pairs (seed {args.seed}), {args.steps} steps, no early stop")
     print("| step | median WMAE (mm) | centre part | size part | within 0.1 mm | within 0.05 mm |")

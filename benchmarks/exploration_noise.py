@@ -19,7 +19,7 @@ from optics_twin import cli
 from optics_twin.backends import RaytraceBackend
 from optics_twin.beamline import load
 from optics_twin.calibrate.errors import wmae
-from optics_twin.schema import BeamlineError
+from optics_twin.errors import OpticsTwinError, error_exit
 
 
 def noise_kicks(beamline, sigma: float, samples: int, seed: int) -> np.ndarray:
@@ -51,9 +51,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         beamline = load(args.beamline)
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     print(f"{beamline.name}: one action of exploration noise, {args.samples} random configurations, seed {args.seed}")
     print("| sigma | spot moved, median WMAE (mm) | 10th percentile | within 0.03 mm | within 0.05 mm |")
     print("|---|---|---|---|---|")

@@ -33,7 +33,7 @@ import numpy as np
 import yaml
 
 import optics_twin
-from optics_twin.errors import OpticsTwinError
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.schema import parse_beamline
 
 BEAMLINE = Path(__file__).resolve().parents[1] / "beamlines" / "kb_blop.yaml"
@@ -302,8 +302,7 @@ def main(argv=None) -> int:
     try:
         machine = XrtMachine(args.rays) if args.machine == "xrt" else TwinMachine(args.rays)
     except OpticsTwinError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+        return error_exit(error)
     rng = np.random.default_rng(args.seed)
     starts = rng.uniform(LOW, HIGH, (args.starts, 2))
     t0 = time.perf_counter()

@@ -23,6 +23,7 @@ import torch
 from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.beamline import load
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.schema import BeamlineError
 from rl.aligners import PolicyAligner, run_aligner
 from rl.aligners.guard import check_guard_options, guarded
@@ -134,9 +135,8 @@ def main(argv: list[str] | None = None) -> int:
         rows, system = evaluate(
             args.checkpoints, args.pair_seeds, args.pairs, args.max_steps, args.guard, args.guard_fallback
         )
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     behind = f", behind a sensor guard with {args.guard} as its model" if args.guard else ""
     behind += " (falling back on the model-based aligner where it would hold still)" if args.guard_fallback else ""
     print(f"{args.pairs} pairs per pair seed, max(k) {args.max_steps}; {system}{behind}")

@@ -28,7 +28,7 @@ import torch
 from optics_twin import cli
 from optics_twin.backends import RaytraceBackend
 from optics_twin.calibrate.size_readout import without_slopes
-from optics_twin.schema import BeamlineError
+from optics_twin.errors import OpticsTwinError, error_exit
 from rl.env import AlignmentTask
 from rl.evaluate import evaluation_pairs
 from rl.transfer import Column, Paths, columns, evaluate_agent
@@ -90,9 +90,8 @@ def main(argv: list[str] | None = None) -> int:
                     f"eps 0.1: {metrics['coverage_eps0.1_k10']:.3f}  lost {100 * metrics['beam_lost']:.1f} %",
                     flush=True,
                 )
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     lines = [
         f"### {args.system}: which half of the spot an agent fails on ({args.pairs} pairs, seed {args.seed}, "
         f"max(k) 10, twin size readout: {args.size_readout})",

@@ -33,6 +33,12 @@ class UsageError(OpticsTwinError):
     """Command-line options that cannot be used together, or out of their range."""
 
 
+def error_exit(error: OpticsTwinError) -> int:
+    """Print the error's one-line message on stderr as ``error: ...`` and return the exit status, 2."""
+    print(f"error: {error}", file=sys.stderr)
+    return 2
+
+
 F = TypeVar("F", bound=Callable[..., int])
 
 
@@ -44,7 +50,6 @@ def exit_on_error(main: F) -> F:
         try:
             return main(*args, **kwargs)
         except OpticsTwinError as error:
-            print(f"error: {error}", file=sys.stderr)
-            return 2
+            return error_exit(error)
 
     return wrapper  # type: ignore[return-value]

@@ -39,6 +39,7 @@ from optics_twin import cli
 from optics_twin.beamline import Beamline
 from optics_twin.beamline import load as load_beamline
 from optics_twin.checkpoint_io import check_same_beamline, read_checkpoint, require_keys, save_checkpoint
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.reference import read_dataset
 from optics_twin.schema import BeamlineError
 
@@ -372,9 +373,8 @@ def main(argv: list[str] | None = None) -> int:
         checkpoint = fit(dofs, states, valid, beamline, config, source, on_best=save_best)
         checkpoint["timing_s"] = {"samples": sampled - started, "training": time.perf_counter() - sampled}
         save_checkpoint(args.out, checkpoint)
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     _print_report(checkpoint)
     timing = checkpoint["timing_s"]
     print(f"samples {timing['samples']:.1f} s, training {timing['training']:.1f} s; wrote {args.out}")

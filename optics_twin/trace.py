@@ -25,6 +25,7 @@ import torch
 
 from optics_twin import cli
 from optics_twin.beamline import Beamline, load
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.schema import MAX_RAYS, BeamlineError
 
 
@@ -222,9 +223,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.frame:
             write_frame(beamline, parse_settings(args.settings), args.frame, args.seed)
             print(f"wrote the camera frame {args.frame}", file=sys.stderr)
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     if args.json:
         print(json.dumps(report))
     else:

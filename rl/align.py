@@ -27,13 +27,13 @@ import numpy as np
 from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.beamline import load
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.schema import BeamlineError
-from rl.aligners import JacobianAligner, ModelAligner, PolicyAligner, run_aligner
+from rl.aligners import ALIGNER_METHODS, make_aligner, run_aligner
 from rl.aligners.guard import DEFAULT_MARGIN, check_guard_options, guarded
-from rl.aligners.policy import PolicyView
 from rl.env import AlignmentTask
 
-METHODS = ("gradient", "lm-broyden", "agent")
+METHODS = ALIGNER_METHODS
 
 
 def state_argument(text: str) -> np.ndarray:
@@ -86,20 +86,6 @@ def build_parser() -> cli.Parser:
     return parser
 
 
-def make_aligner(method: str, model, agent_path: str | None, machine_beamline, allow_other: bool = False):
-    if method == "gradient":
-        return ModelAligner(model)
-    if method == "lm-broyden":
-        return JacobianAligner(model)
-    if not agent_path:
-        raise BeamlineError("--method agent needs --agent CHECKPOINT")
-    from rl.checkpoints import check_agent_beamline, load_agent
-
-    agent, saved = load_agent(agent_path)
-    check_agent_beamline(machine_beamline, saved, agent_path, allow_other)
-    return PolicyAligner(agent, PolicyView.of(saved["config"]), name=f"agent {saved['agent_kind']}")
-
-
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -124,9 +110,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.guard:
             aligner = guarded(aligner, model, args.guard_margin, args.guard_fallback)
         result = run_aligner(aligner, task, pairs, args.max_steps, args.epsilon)
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     end = int(result.steps[0]) if result.success[0] else int(np.isfinite(result.history[0]).sum() - 1)
     steps = [
         {

@@ -34,6 +34,7 @@ from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.beamline import load
 from optics_twin.checkpoint_io import check_same_beamline
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.randomize import PerturbedBackend, RandomizationSpec
 from optics_twin.schema import BeamlineError
 from rl.aligners.policy import PolicyView
@@ -334,9 +335,8 @@ def main(argv: list[str] | None = None) -> int:
             seconds[row] = seconds.get(row, 0.0) + time.perf_counter() - t
             episodes[row] = episodes.get(row, 0) + len(best)
         elapsed = time.perf_counter() - started
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     rows = summarise(
         curves,
         [k for k in MAX_KS if k <= args.max_k] or [args.max_k],

@@ -26,11 +26,10 @@ from optics_twin import cli
 from optics_twin.backends import RaytraceBackend
 from optics_twin.beamline import load
 from optics_twin.camera import CameraModel
-from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.devices import SimulatedBeamline
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.schema import BeamlineError
-from rl.aligners import JacobianAligner, ModelAligner, PolicyAligner
-from rl.aligners.policy import PolicyView
+from rl.aligners import ALIGNER_METHODS, make_aligner
 from rl.env import AlignmentTask
 from rl.evaluate import evaluation_pairs
 from rl.plans import align
@@ -43,7 +42,7 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--agent", type=cli.existing_file, help="agent checkpoint (for --method agent)")
     parser.add_argument(
         "--method",
-        choices=["agent", "gradient", "lm-broyden", "blop"],
+        choices=[*ALIGNER_METHODS, "blop"],
         default=None,
         help="who aligns (default: agent if --agent is given, else gradient)",
     )
@@ -56,18 +55,6 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--backlash", type=cli.nonnegative_float, default=0.0, help="motor backlash (mm or deg)")
     parser.add_argument("--quiet", action="store_true", help="print only the summary")
     return parser
-
-
-def make_aligner(method: str, beamline, agent_path):
-    if method == "gradient":
-        return ModelAligner(beamline)
-    if method == "lm-broyden":
-        return JacobianAligner(beamline)
-    from rl.checkpoints import load_agent
-
-    agent, saved = load_agent(agent_path)
-    check_same_beamline(beamline, saved, "agent")
-    return PolicyAligner(agent, PolicyView.of(saved["config"]), name=f"agent {saved['agent_kind']}")
 
 
 def printer(quiet: bool):
@@ -168,9 +155,8 @@ def main(argv: list[str] | None = None) -> int:
             steps.append(outcome["steps"] if outcome["success"] else args.max_steps)
             if not args.quiet:
                 print(f"episode {i}: {outcome['message']} (steps {outcome['steps']})")
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     print(
         f"{args.episodes} episodes, {method}, camera {args.camera} (noise x{args.noise}): "
         f"coverage {np.mean(successes):.3f}, avg(k) {np.mean(steps):.2f} (epsilon {args.epsilon} mm)"

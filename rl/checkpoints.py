@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from optics_twin.checkpoint_io import check_same_beamline, read_checkpoint, require_keys, save_checkpoint
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.schema import BeamlineError
 from rl.agents import DDPG, DDPGConfig
 
@@ -84,7 +85,6 @@ def export_policy(source: str | Path, target: str | Path) -> dict:
 
 def main(argv=None) -> int:
     import argparse
-    import sys
 
     parser = argparse.ArgumentParser(prog="python -m rl.checkpoints", description="Export a policy-only checkpoint.")
     parser.add_argument("command", choices=["export"])
@@ -93,9 +93,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         export_policy(args.source, args.target)
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     print(f"wrote {args.target} ({Path(args.target).stat().st_size / 1e6:.1f} MB)")
     return 0
 

@@ -28,7 +28,7 @@ import torch
 
 from optics_twin import cli
 from optics_twin.backends import make_backend
-from optics_twin.schema import BeamlineError
+from optics_twin.errors import OpticsTwinError, error_exit
 from rl.align import state_argument
 from rl.aligners.base import EpisodeResult, run_aligner
 from rl.aligners.policy import PolicyAligner, PolicyView
@@ -117,9 +117,8 @@ def main(argv: list[str] | None = None) -> int:
                 args.epsilon,
                 PolicyView.of(config),
             )
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     label = environment_label(backend_name, surrogate)
     default = f".eval_{label}_eps{args.epsilon:g}_k{args.max_steps}_n{args.episodes}_seed{args.seed}.csv"
     out = Path(args.out) if args.out else Path(args.checkpoint).with_suffix(default)

@@ -35,6 +35,7 @@ from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.beamline import Beamline
 from optics_twin.checkpoint_io import check_same_beamline
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.schema import BeamlineError
 from rl import checkpoints, run_folder
 from rl.agents import ACTORS, DDPG, DDPGConfig, HindsightBuffer
@@ -515,9 +516,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         config, resume, overwrite = parse_args(argv)
         run_dir = train(config, resume, overwrite)
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     except Interrupted as stop:
         print(
             f"interrupted at step {stop.step}: saved a resumable checkpoint; continue with "

@@ -54,6 +54,7 @@ import torch
 from optics_twin import cli
 from optics_twin.backends import RaytraceBackend, SurrogateBackend
 from optics_twin.beamline import Beamline, load
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.reference import Dataset, read_dataset
 from optics_twin.schema import BeamlineError
 from rl.aligners.base import run_aligner
@@ -541,9 +542,8 @@ def main(argv: list[str] | None = None) -> int:
                     metrics = evaluate_model(model, column, pairs, args.max_k)
                     rows.append({"agent": label, "environment": column.name, "seed": seed, **metrics})
         rows = average_seeds(rows)
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     out = Path(args.out or f"results/transfer/{args.system}")
     out.mkdir(parents=True, exist_ok=True)
     if rows:

@@ -22,30 +22,15 @@ import rerun as rr
 from optics_twin import cli
 from optics_twin.backends import RaytraceBackend
 from optics_twin.beamline import load
-from optics_twin.checkpoint_io import check_same_beamline
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.schema import BeamlineError
+from rl.aligners import make_aligner
 from rl.checkpoints import load_agent
 from rl.env import AlignmentTask, wmae
 from rl.evaluate import evaluation_pairs
 from viz.rerun_log import close_recording, log_beamline, log_detector, log_rays, open_recording
 
 STATE_NAMES = ("cx", "cy", "a", "b")
-
-
-def make_aligner(checkpoint, beamline, method: str = "agent"):
-    """The aligner to record: a trained agent (``checkpoint``) or a model-based one using ``beamline``."""
-    from rl.aligners import JacobianAligner, ModelAligner, PolicyAligner
-    from rl.aligners.policy import PolicyView
-
-    if method == "gradient":
-        return ModelAligner(beamline)
-    if method == "lm-broyden":
-        return JacobianAligner(beamline)
-    if checkpoint is None:
-        raise BeamlineError("recording an agent needs its CHECKPOINT (or --method gradient)")
-    agent, saved = load_agent(checkpoint)
-    check_same_beamline(beamline, saved, "agent")
-    return PolicyAligner(agent, PolicyView.of(saved["config"]), name=f"agent {saved['agent_kind']}")
 
 
 def record_episode(
@@ -65,7 +50,7 @@ def record_episode(
             raise BeamlineError("give --beamline (or an agent CHECKPOINT, whose beamline is used)")
         beamline_path = load_agent(checkpoint)[1]["config"]["beamline"]
     beamline = load(beamline_path)
-    aligner = make_aligner(checkpoint, beamline, method)
+    aligner = make_aligner(method, beamline, checkpoint)
     task = AlignmentTask(RaytraceBackend(beamline), epsilon=epsilon, max_steps=max_steps)
     dofs, states, targets = (a[0] for a in evaluation_pairs(task, 1, seed))
     aligner.reset(task, dofs[None].copy(), states[None].copy(), targets[None].copy())
@@ -151,9 +136,8 @@ def main(argv=None) -> int:
             max_rays=args.max_rays,
             method=args.method,
         )
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     verdict = "reached the target" if outcome["success"] else ("lost the beam" if outcome["lost"] else "stopped")
     print(
         f"episode seed {args.seed}: {verdict} after {outcome['steps']} steps"

@@ -23,8 +23,8 @@ from scipy.spatial import ConvexHull, QhullError
 
 from optics_twin import cli
 from optics_twin.beamline import Beamline, load
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.pose import rotation_matrix
-from optics_twin.schema import BeamlineError
 from optics_twin.trace import parse_settings
 from viz.meshes import detector_mesh, mirror_mesh, optics_window
 from viz.rerun_log import ray_strips
@@ -237,9 +237,8 @@ def main(argv=None) -> int:
     try:
         beamline = load(args.beamline)
         fig = draw(beamline, beamline.offsets_from_settings(parse_settings(args.settings)), args.max_rays)
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     fig.savefig(args.png, dpi=130)
     print(f"wrote {args.png}")
     return 0

@@ -26,6 +26,7 @@ from optics_twin.calibrate import (
 )
 from optics_twin.calibrate.data import split
 from optics_twin.calibrate.errors import error_summary, format_summary
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.schema import BeamlineError
 
 
@@ -168,9 +169,8 @@ def main(argv: list[str] | None = None) -> int:
         )
         result.raw["calibration"]["seconds"] = round(time.perf_counter() - started, 1)
         save(result, args.out)
-    except BeamlineError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    except OpticsTwinError as error:
+        return error_exit(error)
     print(describe(result))
     print(f"calibrated in {result.raw['calibration']['seconds']:.0f} s; wrote {args.out}")
     if args.json:

@@ -6,17 +6,20 @@ with a model before the machine makes them, so the benchmark, the evaluation, th
 any of them the same way."""
 
 from rl.aligners.base import Aligner, EpisodeResult, run_aligner
+from rl.aligners.factory import ALIGNER_METHODS, make_aligner
 from rl.aligners.guard import SensorGuard
 from rl.aligners.model_based import JacobianAligner, ModelAligner, model_jacobian
 from rl.aligners.policy import PolicyAligner, policy_input
 
 __all__ = [
+    "ALIGNER_METHODS",
     "Aligner",
     "EpisodeResult",
     "JacobianAligner",
     "ModelAligner",
     "PolicyAligner",
     "SensorGuard",
+    "make_aligner",
     "model_jacobian",
     "policy_input",
     "run_aligner",
