@@ -46,16 +46,20 @@ class RaytraceBackend:
         self.n_rays = n_rays
         self.dtype = dtype
         self.device = device
+        self.last_flux: np.ndarray | None = None  # (n,) the last reading's flux on the first sensor (0-1)
 
     def state(self, dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return self.state_on_sensors(dofs, [None])[0]
 
     def state_on_sensors(self, dofs: np.ndarray, sensors) -> list[tuple[np.ndarray, np.ndarray]]:
-        """:meth:`state` as several cameras read it, for one trace (:meth:`Beamline.state_on_sensors`)."""
+        """:meth:`state` as several cameras read it, for one trace (:meth:`Beamline.state_on_sensors`);
+        the flux (fraction of launched rays on the first sensor) is kept in ``last_flux``."""
         with torch.no_grad():
-            return self.beamline.state_on_sensors(
-                np.asarray(dofs, float), sensors, n_rays=self.n_rays, dtype=self.dtype, device=self.device
+            answers = self.beamline.state_on_sensors(
+                np.asarray(dofs, float), sensors, n_rays=self.n_rays, dtype=self.dtype, device=self.device, flux=True
             )
+        self.last_flux = answers[0][0][..., 4].copy()
+        return [(states[..., :4].copy(), valid) for states, valid in answers]
 
 
 class PastTheEdgeBackend:

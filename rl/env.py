@@ -17,7 +17,9 @@ Spaces (all float32, finite):
 * action: Box [-1, 1]^D. Action ``u`` moves DOF j by ``u_j * step_j`` (mm or degrees; ``step`` from
   the YAML, default half the range's width, as the paper's
   actions of up to 1 mm and 1 degree); positions are clipped to the DOF ranges and ``info["clipped"]`` says
-  which DOFs hit a limit.
+  which DOFs hit a limit. ``info["flux"]``: the fraction of launched rays on the sensor (0-1) where
+  the backend traces rays (NaN for a surrogate), for slits and apertures; the observation keeps the
+  paper's four numbers.
 
 Reward: ``-WMAE(achieved, desired)`` with WMAE = mean(|dcx|, |dcy|) + beta * mean(|da|, |db|), beta = 2
 (the paper's eq. 3), in mm. Termination: WMAE <= epsilon (default 0.05 mm; ``info["is_success"]``), or
@@ -106,6 +108,7 @@ class AlignmentTask:
             for value in start_window:
                 _check_number("start_window", value, low=0.0, strict=True)
         self.start_window = None if start_window is None else np.asarray(start_window, float)
+        self.last_flux: np.ndarray | None = None  # the last measurement's flux (0-1) where the backend gives one
 
     # --- rules ----------------------------------------------------------------------------------
     def reward(self, achieved, desired, lost) -> np.ndarray:
@@ -121,6 +124,8 @@ class AlignmentTask:
         """The backend's states (n, 4) mm and beam-arrived flags (n,) for DOFs (n, D); a row that is not
         finite (a broken backend) counts as beam lost and reads zero, so no NaN reaches an observation."""
         states, valid = self.backend.state(dofs)
+        flux = getattr(self.backend, "last_flux", None)  # the ray-tracing backends report it; a surrogate cannot
+        self.last_flux = np.asarray(flux, float) if flux is not None and np.shape(flux) == np.shape(valid) else None
         states = np.asarray(states, float)
         valid = np.asarray(valid, bool) & np.isfinite(states).all(axis=-1)
         return np.where(valid[..., None], states, 0.0), valid
@@ -284,6 +289,7 @@ class BeamlineAlign(gym.Env):
 
     def _info(self, obs: dict, lost: bool, clipped: np.ndarray) -> dict:
         achieved, desired = obs["achieved_goal"], obs["desired_goal"]
+        flux = self.task.last_flux
         return {
             "wmae": float(wmae(achieved, desired, self.task.beta)) if not lost else float("inf"),
             "is_success": bool(self.task.success(achieved, desired, lost)),
@@ -291,6 +297,7 @@ class BeamlineAlign(gym.Env):
             "clipped": clipped,
             "dofs": self._dofs.copy(),
             "step": self._steps,
+            "flux": float(flux[0]) if flux is not None else float("nan"),
         }
 
 
@@ -341,6 +348,8 @@ class BeamlineAlignVector(VectorEnv):
             raise RuntimeError("call reset() before step()")
         dofs, clipped = self.task.move(self._dofs, actions)
         states, valid = self.task.measure(dofs)
+        flux = self.task.last_flux
+        self._flux = flux.copy() if flux is not None else np.full(len(valid), np.nan)
         self._dofs, self._states, self._lost = dofs, states, ~valid
         self._steps += 1
         restart = self._done
@@ -350,6 +359,7 @@ class BeamlineAlignVector(VectorEnv):
             self._dofs[restart], self._states[restart], self._targets[restart] = d, s, t
             self._steps[restart], self._lost[restart] = 0, False
             clipped[restart] = False
+            self._flux[restart] = np.nan  # a new episode's first reading: its flux is not this step's
         obs = self._observations()
         rewards = self.task.reward(obs["achieved_goal"], obs["desired_goal"], self._lost)
         terminated = self.task.success(obs["achieved_goal"], obs["desired_goal"], self._lost) | self._lost
@@ -364,6 +374,7 @@ class BeamlineAlignVector(VectorEnv):
 
     def _infos(self, obs: dict, clipped: np.ndarray) -> dict:
         achieved, desired = obs["achieved_goal"], obs["desired_goal"]
+        flux = getattr(self, "_flux", None)
         return {
             "wmae": np.where(self._lost, np.inf, wmae(achieved, desired, self.task.beta)),
             "is_success": self.task.success(achieved, desired, self._lost),
@@ -371,6 +382,9 @@ class BeamlineAlignVector(VectorEnv):
             "clipped": clipped,
             "dofs": self._dofs.copy(),
             "step": self._steps.copy(),
+            "flux": flux.copy()
+            if flux is not None and len(flux) == len(self._lost)
+            else np.full(len(self._lost), np.nan),
         }
 
 

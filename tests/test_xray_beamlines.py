@@ -268,3 +268,17 @@ def test_the_ophyd_devices_move_benders_and_slits_and_read_the_flux():
     assert 0 < sim.camera.flux.get() < full
     states, _ = sim.beamline.state(sim.camera.dofs()[None], flux=True)
     assert sim.camera.flux.get() == pytest.approx(states[0, 4])
+
+
+def test_the_environment_reports_the_flux_beside_the_papers_four_numbers():
+    import gymnasium
+
+    import optics_twin  # noqa: F401  (registers the environment)
+
+    env = gymnasium.make("optics_twin/BeamlineAlign-v0", beamline=str(KB), backend="raytrace")
+    obs, _ = env.reset(seed=0)
+    assert obs["achieved_goal"].shape == (4,)
+    _, _, _, _, info = env.step(np.zeros(env.action_space.shape, np.float32))
+    dofs = info["dofs"]
+    states, _ = optics_twin.load(KB).state(dofs[None], flux=True)
+    assert info["flux"] == pytest.approx(states[0, 4])
