@@ -114,6 +114,7 @@ def short_run(tmp_path_factory):
     return train(config), config
 
 
+@pytest.mark.slow
 def test_short_training_run_improves_on_the_untrained_policy(short_run):
     from rl.checkpoints import load_agent
     from rl.env import AlignmentTask
@@ -133,6 +134,7 @@ def test_short_training_run_improves_on_the_untrained_policy(short_run):
     assert np.median(after.final_wmae) < 0.7 * np.median(before.final_wmae)
 
 
+@pytest.mark.slow
 def test_run_directory_has_metrics_curve_and_checkpoints(short_run):
     run_dir, _ = short_run
     for name in ("best.pt", "last.pt", "buffer.npz", "metrics.csv", "learning_curve.png", "config.json"):
@@ -142,6 +144,7 @@ def test_run_directory_has_metrics_curve_and_checkpoints(short_run):
     assert rows[0].startswith("step,kind") and any(",eval," in r for r in rows)
 
 
+@pytest.mark.slow
 def test_resume_continues_from_the_saved_state(short_run):
     from rl import checkpoints
     from rl.train import TrainConfig, train
@@ -159,6 +162,7 @@ def test_resume_continues_from_the_saved_state(short_run):
     assert steps_after > steps_before
 
 
+@pytest.mark.slow
 def test_evaluate_cli_json_and_wrong_beamline(short_run, capsys, tmp_path):
     import json
 
@@ -190,6 +194,7 @@ def test_evaluate_cli_json_and_wrong_beamline(short_run, capsys, tmp_path):
     assert "the agent was made with" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_exported_policy_evaluates_like_the_full_checkpoint(short_run, tmp_path):
     from rl.checkpoints import export_policy, load_agent
     from rl.env import AlignmentTask
@@ -326,6 +331,7 @@ def test_an_update_given_its_built_inputs_matches_one_that_builds_them():
     assert any(not torch.equal(untrained[k], built[k]) for k in built)  # it did step
 
 
+@pytest.mark.slow
 def test_training_with_a_wider_camera_keeps_the_files_beamline_and_camera(tmp_path, capsys):
     """With --camera-scale the episodes trace a wider camera; the checkpoint, the evaluation and the
     beam-lost penalty are the file's own."""
@@ -345,6 +351,7 @@ def test_training_with_a_wider_camera_keeps_the_files_beamline_and_camera(tmp_pa
     assert "needs --backend raytrace" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_learning_rates_anneal_linearly_from_the_given_step_to_the_fraction_at_the_end(tmp_path, capsys):
     from rl import checkpoints
     from rl.train import TrainConfig, learning_rate_factor, main, parse_args, train

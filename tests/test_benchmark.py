@@ -27,6 +27,7 @@ def easy_pairs():
 
 
 @pytest.mark.parametrize("method", METHODS)
+@pytest.mark.slow
 def test_each_baseline_improves_wmae_on_an_easy_target(method, easy_pairs):
     task, dofs0, targets = easy_pairs
     pairs, iterations = (2, 8) if method == "TuRBO" else (4, 25)  # TuRBO fits a GP per query: keep CI short
@@ -79,6 +80,7 @@ def test_table_has_the_papers_layout_and_prints_paper_figures(tmp_path):
     assert "mean beam measurements" in table
 
 
+@pytest.mark.slow
 def test_quick_benchmark_runs_end_to_end(tmp_path):
     out = tmp_path / "quick"
     assert benchmark_main(["--beamline", str(SYSTEM1), "--quick", "--out", str(out)]) == 0
@@ -125,6 +127,7 @@ def test_turbo_goes_on_when_xopt_finds_no_candidate(easy_pairs, monkeypatch):
     assert (np.diff(trace.best_wmae[0]) <= 0).all()
 
 
+@pytest.mark.slow
 def test_a_perturbed_machine_is_benchmarked_against_its_calibrated_file(tmp_path, capsys):
     out = tmp_path / "perturbed"
     spec = REPO / "beamlines" / "randomization.yaml"

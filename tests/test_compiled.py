@@ -12,6 +12,8 @@ import optics_twin
 from optics_twin.compiled import CompiledStates
 from tests.conftest import REPO
 
+pytestmark = pytest.mark.slow  # the inner loop is pytest -m "not slow"
+
 
 @pytest.mark.parametrize("name", ["system1.yaml", "system2_calibrated_300.yaml"])
 def test_compiled_states_equal_the_eager_tracers(name):

@@ -141,6 +141,7 @@ CLI_CASES = [
 
 
 @pytest.mark.parametrize("module, args, text", CLI_CASES, ids=[f"{m}:{' '.join(a[-2:])}" for m, a, _ in CLI_CASES])
+@pytest.mark.slow
 def test_bad_options_exit_2_in_one_line(module, args, text):
     proc = subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, cwd=REPO, timeout=120)
     assert proc.returncode == 2, proc.stderr

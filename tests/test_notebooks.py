@@ -9,6 +9,8 @@ from nbclient import NotebookClient
 
 from tests.conftest import REPO
 
+pytestmark = pytest.mark.slow  # the inner loop is pytest -m "not slow"
+
 NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
 
 

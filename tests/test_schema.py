@@ -72,6 +72,7 @@ def test_bad_file_message_names_file_element_and_field(tmp_path, case):
     assert text in message
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", CASES)
 def test_cli_exits_2_without_traceback(tmp_path, case):
     breaker, element, field, _ = CASES[case]

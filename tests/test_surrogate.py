@@ -26,6 +26,7 @@ def fitted(tmp_path_factory):
     return beamline, checkpoint, path, (dofs, states, valid)
 
 
+@pytest.mark.slow
 def test_small_surrogate_beats_a_linear_fit(fitted):
     _, checkpoint, path, (train_dofs, train_states, train_valid) = fitted
     held = checkpoint["heldout"]
@@ -44,6 +45,7 @@ def test_small_surrogate_beats_a_linear_fit(fitted):
     assert ours < theirs
 
 
+@pytest.mark.slow
 def test_checkpoint_round_trip_gives_the_same_predictions(fitted, tmp_path):
     _, checkpoint, path, _ = fitted
     model = surrogate.load(path)
@@ -54,6 +56,7 @@ def test_checkpoint_round_trip_gives_the_same_predictions(fitted, tmp_path):
     assert set(checkpoint) >= {"state_mean", "state_std", "dof_low", "dof_high", "beamline_sha256", "source"}
 
 
+@pytest.mark.slow
 def test_beam_lost_samples_are_classified_not_regressed_as_zero(fitted):
     _, checkpoint, path, _ = fitted
     held = checkpoint["heldout"]
@@ -63,6 +66,7 @@ def test_beam_lost_samples_are_classified_not_regressed_as_zero(fitted):
     assert (states[~valid] == 0).all() and (states[valid, 2:] > 0).all()
 
 
+@pytest.mark.slow
 def test_mismatched_beamline_is_a_clear_error(fitted, tmp_path):
     _, _, path, _ = fitted
     other = tmp_path / "system1_changed.yaml"
@@ -71,6 +75,7 @@ def test_mismatched_beamline_is_a_clear_error(fitted, tmp_path):
         make_backend("surrogate", other, surrogate=path)
 
 
+@pytest.mark.slow
 def test_both_backends_run_through_the_same_env_code(fitted):
     _, _, path, _ = fitted
     results = {}

@@ -78,6 +78,7 @@ def test_the_machine_camera_sees_no_spot_off_its_sensor():
     assert np.array_equal(seen_valid, valid & ~off)
 
 
+@pytest.mark.slow
 def test_the_matrix_runs_on_quick_settings_and_writes_its_table(tmp_path, monkeypatch):
     monkeypatch.chdir(REPO)
     out = tmp_path / "matrix"
@@ -144,6 +145,7 @@ def test_matrix_on_a_missing_machine_twin_names_the_command_that_makes_it(tmp_pa
 
 
 @pytest.mark.skipif(not (REPO / REFERENCE / "system1_zemax.npz").is_file(), reason="../shared/reference is absent")
+@pytest.mark.slow
 def test_the_machine_twin_is_fitted_on_the_machine_part_only_and_judges_the_matrix(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(REPO)
     target = tmp_path / "system1_machine_twin.yaml"

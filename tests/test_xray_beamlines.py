@@ -238,6 +238,7 @@ def test_float32_is_refused_on_grazing_optics_and_says_why():
     assert valid.all()
 
 
+@pytest.mark.slow
 def test_the_agent_trains_and_the_environment_steps_on_an_x_ray_beamline(tmp_path, capsys):
     """The paper's agent and environment take an X-ray beamline unchanged: benders, slits and local
     motion are DOFs like any other (a tiny training run, its checkpoint evaluated)."""
