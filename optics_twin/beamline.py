@@ -14,6 +14,7 @@ import json
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -137,7 +138,7 @@ class Beamline:
             [
                 local_motion_matrix(self.nominal_poses[k, 3:])
                 if self.motion_local[k]
-                else np.array((e.motion or MotionSpec.identity()).matrix, dtype=float)
+                else np.array((e.motion if isinstance(e.motion, MotionSpec) else MotionSpec.identity()).matrix, float)
                 for k, e in enumerate(spec.elements)
             ]
         )
@@ -213,7 +214,7 @@ class Beamline:
         it at that angle and leave towards the given side. ``square_to_beam``: its tilts put it square to
         the arriving ray. ``motion: local``: its motors move it along and about its own axes. One
         single-element trace per element: linear in their number."""
-        specs = [*self.spec.elements, self.spec.detector]
+        specs: list[Any] = [*self.spec.elements, self.spec.detector]
         names = self.element_names
         point = np.array(self.spec.source.position, dtype=float)
         direction = np.array(self.spec.source.direction, dtype=float)

@@ -12,7 +12,7 @@ Units: lengths mm, angles degrees, everywhere in the file.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
 
 import yaml
 from pydantic import Field, ValidationError, field_validator
@@ -27,6 +27,7 @@ from optics_twin.spec import (
     MAX_TRANSLATION_RANGE,
     CircularApertureSpec,
     DofRange,
+    ElementBase,
     MotionSpec,
     Number,
     PoseSpec,
@@ -65,7 +66,11 @@ def _element_union():
     return Annotated[Union[specs], Field(discriminator="type")]  # noqa: UP007 (a union built from the registry)
 
 
-ElementSpec = _element_union()
+if TYPE_CHECKING:  # the registry's union is built at run time; to a type checker every element is an ElementBase
+    ElementSpec = ElementBase
+    SourceSpec = Any
+else:
+    ElementSpec = _element_union()
 ELEMENT_TYPES = tuple(SURFACE_TYPES)
 
 
@@ -74,7 +79,8 @@ def _source_union():
     return Annotated[Union[specs], Field(discriminator="type")]  # noqa: UP007 (a union built from the registry)
 
 
-SourceSpec = _source_union()
+if not TYPE_CHECKING:
+    SourceSpec = _source_union()
 
 
 Vector4 = tuple[Number, Number, Number, Number]
@@ -208,7 +214,7 @@ def _check_cross_fields(path: str, spec: BeamlineSpec) -> None:
                     f"(at most +-{limit:g} {unit})"
                 )
         problems += _orientation_problems(where, element)
-        if element.type == "slit" and element.slope_error is not None:
+        if getattr(element, "type", None) == "slit" and element.slope_error is not None:
             problems.append(f"{where}, field 'slope_error': a slit has no surface to carry a height error")
         if element.motion is not None and not element.adjust:
             problems.append(f"{where}, field 'motion': a motion model needs adjustable DOFs ('adjust')")

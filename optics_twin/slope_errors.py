@@ -67,7 +67,8 @@ def read_profile_file(path: Path) -> np.ndarray:
     if path.suffix == ".npy":
         with open(path, "rb") as handle:
             version = np.lib.format.read_magic(handle)
-            shape, _, dtype = np.lib.format._read_array_header(handle, version)  # checked before loading
+            header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+            shape, _, dtype = header(handle)  # the size is checked before the array is read
         if dtype.kind not in "fiu" or int(np.prod(shape)) > MAX_PROFILE_POINTS:
             raise ValueError(f"{str(path)!r} must hold at most {MAX_PROFILE_POINTS} real numbers, got {dtype} {shape}")
         data = np.load(path, allow_pickle=False)
@@ -202,9 +203,9 @@ def build_profile(spec: SlopeErrorSpec, aperture, base_dir: Path, where: str) ->
             raise BeamlineError(f"{where}, field 'slope_error.spacing': a 1-D profile needs one spacing (mm)")
         return HeightProfile.from_heights(heights, spec.along, spec.spacing, center)
     extent = getattr(aperture, "diameter", None) or (aperture.height if spec.along == "y" else aperture.width)
-    half = 0.5 * extent
-    length = spec.length if spec.length is not None else 2.0 * half + 4.0 * spec.spacing
-    heights = generate_profile(math.radians(spec.rms_slope), spec.psd_exponent, length, spec.spacing, spec.seed)
+    spacing, slope = float(spec.spacing), float(spec.rms_slope)  # type: ignore[arg-type]  # one spacing: validated
+    length = spec.length if spec.length is not None else extent + 4.0 * spacing
+    heights = generate_profile(math.radians(slope), spec.psd_exponent, length, spacing, spec.seed)
     return HeightProfile.from_heights(heights, spec.along, spec.spacing, center)
 
 

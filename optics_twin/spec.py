@@ -140,14 +140,6 @@ class MotionSpec(Strict):
         return self.matrix == MotionSpec.identity().matrix
 
 
-def adjustable(*shape_dofs: str):
-    """The ``adjust`` field of a type that may also adjust ``shape_dofs``: ``{DOF: range}`` or None."""
-    return dict[Literal[(*DOF_NAMES, *shape_dofs)], DofRange] | None
-
-
-Adjust = adjustable()
-
-
 Spacing = Annotated[float, LengthUnits, Field(strict=True, gt=0, le=1e4, allow_inf_nan=False)]
 
 
@@ -206,15 +198,15 @@ class ElementBase(Strict):
 
     shape_dofs: ClassVar[tuple[str, ...]] = ()
     """Fields of the type (beside the six pose numbers) that ``adjust`` may name: a bender's radius,
-    a slit's gap. Their DOF offsets are in the field's unit (mm). A type with any declares
-    ``adjust: adjustable(*shape_dofs)``."""
+    a slit's gap. Their DOF offsets are in the field's unit (mm). A type with any redeclares ``adjust``
+    with them in its key's ``Literal`` (for the file's validation and the type checker alike)."""
 
     name: ElementName
     pose: PoseSpec = PoseSpec()
     along_beam: PositiveLength | None = None  # mm from the previous element along the chief ray (pose x, y, z add)
     aperture: ApertureSpec
     facing: Literal["+z", "-z"] = "+z"
-    adjust: Adjust = None  # a type with shape DOFs redeclares it with adjustable(*shape_dofs)
+    adjust: dict[DofName, DofRange] | None = None  # a type with shape DOFs redeclares it, naming them too
     fixed: bool | None = None
     # default: the identity (each motor moves its own pose number); "local": along and about the element's own axes
     motion: MotionSpec | Literal["local"] | None = None

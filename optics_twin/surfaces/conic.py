@@ -30,7 +30,7 @@ import numpy as np
 import torch
 from pydantic import Field, model_validator
 
-from optics_twin.spec import AngleUnits, ElementBase, PositiveLength, adjustable
+from optics_twin.spec import AngleUnits, DofRange, ElementBase, PositiveLength
 from optics_twin.surfaces.base import Surface, _nearest_forward, _quadratic_roots, _shift_to_vertex_plane, register
 
 GrazingAngle = Annotated[float, AngleUnits, Field(strict=True, gt=0, lt=90, allow_inf_nan=False)]
@@ -38,7 +38,7 @@ GrazingAngle = Annotated[float, AngleUnits, Field(strict=True, gt=0, lt=90, allo
 
 class EllipsoidalSpec(ElementBase):
     shape_dofs: ClassVar[tuple[str, ...]] = ("p", "q")  # benders
-    adjust: adjustable("p", "q") = None
+    adjust: dict[Literal["x", "y", "z", "tilt_x", "tilt_y", "tilt_z", "p", "q"], DofRange] | None = None  # type: ignore[assignment]
     type: Literal["ellipsoidal"]
     p: PositiveLength  # source to pole (mm)
     q: PositiveLength  # pole to image (mm)
@@ -51,7 +51,7 @@ class EllipticCylinderSpec(EllipsoidalSpec):
 
 class ParaboloidalSpec(ElementBase):
     shape_dofs: ClassVar[tuple[str, ...]] = ("p", "q")
-    adjust: adjustable("p", "q") = None
+    adjust: dict[Literal["x", "y", "z", "tilt_x", "tilt_y", "tilt_z", "p", "q"], DofRange] | None = None  # type: ignore[assignment]
     type: Literal["paraboloidal"]
     p: PositiveLength | None = None  # collimating: the source's distance (mm); the beam leaves parallel
     q: PositiveLength | None = None  # focusing: the image's distance (mm) for a parallel beam arriving

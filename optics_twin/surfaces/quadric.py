@@ -13,7 +13,7 @@ from typing import ClassVar, Literal
 import numpy as np
 import torch
 
-from optics_twin.spec import ElementBase, PositiveLength, adjustable
+from optics_twin.spec import DofRange, ElementBase, PositiveLength
 from optics_twin.surfaces.base import (
     Surface,
     _dot,
@@ -36,7 +36,7 @@ class ConcaveSpec(ElementBase):
 
 class CylindricalSpec(ElementBase):
     shape_dofs: ClassVar[tuple[str, ...]] = ("radius",)  # a bender
-    adjust: adjustable("radius") = None
+    adjust: dict[Literal["x", "y", "z", "tilt_x", "tilt_y", "tilt_z", "radius"], DofRange] | None = None  # type: ignore[assignment]
     type: Literal["cylindrical"]
     radius: PositiveLength
     axis: Literal["x", "y"]

@@ -15,13 +15,13 @@ from typing import ClassVar, Literal
 import torch
 from pydantic import model_validator
 
-from optics_twin.spec import ElementBase, RectangularApertureSpec, adjustable
+from optics_twin.spec import DofRange, ElementBase, RectangularApertureSpec
 from optics_twin.surfaces.base import Surface, _shift_to_vertex_plane, register
 
 
 class SlitSpec(ElementBase):
     shape_dofs: ClassVar[tuple[str, ...]] = ("width", "height")  # the gaps
-    adjust: adjustable("width", "height") = None
+    adjust: dict[Literal["x", "y", "z", "tilt_x", "tilt_y", "tilt_z", "width", "height"], DofRange] | None = None  # type: ignore[assignment]
     type: Literal["slit"]
 
     @model_validator(mode="after")

@@ -24,13 +24,13 @@ import numpy as np
 import torch
 
 from optics_twin.solvers import ray_surface_root
-from optics_twin.spec import ElementBase, Radius, adjustable
+from optics_twin.spec import DofRange, ElementBase, Radius
 from optics_twin.surfaces.base import Surface, _per_config, _quadratic_roots, _shift_to_vertex_plane, register
 
 
 class ToroidalSpec(ElementBase):
     shape_dofs: ClassVar[tuple[str, ...]] = ("R", "r")  # benders
-    adjust: adjustable("R", "r") = None
+    adjust: dict[Literal["x", "y", "z", "tilt_x", "tilt_y", "tilt_z", "R", "r"], DofRange] | None = None  # type: ignore[assignment]
     type: Literal["toroidal"]
     R: Radius  # meridional radius (mm), along local y
     r: Radius  # sagittal radius (mm), along local x
