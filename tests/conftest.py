@@ -64,3 +64,16 @@ def reference_dir() -> Path:
     if not REFERENCE.is_dir():
         pytest.skip(f"reference data not found at {REFERENCE}")
     return REFERENCE
+
+
+@pytest.fixture(autouse=True)
+def _torch_default_dtype_is_left_as_found():
+    """A test must not leave torch's default dtype changed (importing Xopt's BoTorch generators sets it to
+    float64 process-wide): later tests' float32 networks would then meet float64 inputs."""
+    import torch
+
+    before = torch.get_default_dtype()
+    yield
+    changed = torch.get_default_dtype()
+    torch.set_default_dtype(before)
+    assert changed == before, f"the test left torch's default dtype at {changed} (was {before})"

@@ -109,7 +109,13 @@ def test_agent_rows_say_when_the_agent_learnt_on_another_environment():
 def test_turbo_goes_on_when_xopt_finds_no_candidate(easy_pairs, monkeypatch):
     """Xopt/BoTorch can raise "Lower bounds cannot exceed upper bounds" when the trust region, the travel
     box and the ranges do not intersect: the run must go on with a query within the travel limit."""
-    from xopt.generators.bayesian import ExpectedImprovementGenerator
+    import torch
+
+    default_dtype = torch.get_default_dtype()
+    try:  # importing Xopt's generators sets torch's default dtype to float64 for the whole process
+        from xopt.generators.bayesian import ExpectedImprovementGenerator
+    finally:
+        torch.set_default_dtype(default_dtype)
 
     calls = {"n": 0}
     original = ExpectedImprovementGenerator.generate

@@ -51,8 +51,10 @@ def test_a_readout_without_dof_slopes_hashes_as_before_the_field_existed():
         mode="json", exclude={"name": True, "description": True, "calibration": True}, warnings=False
     )
     model["detector"].pop("facing"), model["detector"].pop("along_beam"), model["detector"]["readout"].pop("dof_slopes")
+    model["detector"].pop("square_to_beam")  # fields added later still: unset, they hash as if absent
     for element in model["elements"]:
-        element.pop("along_beam")
+        for later in ("along_beam", "grazing", "square_to_beam", "slope_error"):
+            element.pop(later)
     old = hashlib.sha256(json.dumps(model, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
     assert make_beamline(raw).sha256 == old
 
