@@ -100,6 +100,16 @@ def tilts_from_rotation(rotation) -> tuple[float, float, float]:
     return math.degrees(a), math.degrees(b), math.degrees(c)
 
 
+def _across(arriving, vector, name: str, meaning: str) -> tuple[np.ndarray, np.ndarray]:
+    """The unit beam direction and ``vector`` made square to it and unit; ``ValueError`` if it is along it."""
+    d = np.asarray(arriving, float) / np.linalg.norm(arriving)
+    v = np.asarray(vector, float)
+    v = v - (v @ d) * d
+    if np.linalg.norm(v) < 1e-9:
+        raise ValueError(f"{name} {list(vector)} is along the beam: it must say {meaning}")
+    return d, v / np.linalg.norm(v)
+
+
 def grazing_frame(arriving, towards, angle_deg: float):
     """The face frame (columns x, y, z: sagittal, meridional, normal) of a mirror the beam ``arriving``
     (a direction) meets at grazing ``angle_deg`` and leaves deflected by twice that towards ``towards``.
@@ -108,12 +118,7 @@ def grazing_frame(arriving, towards, angle_deg: float):
     meridional y = cos(t) d + sin(t) u (along the mirror, downstream), sagittal x = y x n. Raises
     ``ValueError`` if ``towards`` is along the beam.
     """
-    d = np.asarray(arriving, float) / np.linalg.norm(arriving)
-    u = np.asarray(towards, float)
-    u = u - (u @ d) * d
-    if np.linalg.norm(u) < 1e-9:
-        raise ValueError(f"'towards' {list(towards)} is along the beam: it must say to which side it is deflected")
-    u /= np.linalg.norm(u)
+    d, u = _across(arriving, towards, "'towards'", "to which side it is deflected")
     t = math.radians(angle_deg)
     n = math.cos(t) * u - math.sin(t) * d
     y = math.cos(t) * d + math.sin(t) * u
@@ -124,12 +129,7 @@ def square_frame(arriving, up):
     """The frame (columns x, y, z) of an element square to the beam ``arriving``: z against the beam
     (light meets its +z side), y along ``up`` made square to the beam, x = y x z. ``ValueError`` if
     ``up`` is along the beam."""
-    d = np.asarray(arriving, float) / np.linalg.norm(arriving)
-    y = np.asarray(up, float)
-    y = y - (y @ d) * d
-    if np.linalg.norm(y) < 1e-9:
-        raise ValueError(f"'up' {list(up)} is along the beam: it must say which way is up across it")
-    y /= np.linalg.norm(y)
+    d, y = _across(arriving, up, "'up'", "which way is up across it")
     z = -d
     return np.stack([np.cross(y, z), y, z], axis=1)
 

@@ -96,11 +96,12 @@ def test_model_at_zero_is_the_tracer_and_its_jacobian_is_the_finite_difference()
         assert torch.allclose(jac[:, :, i], fd, atol=1e-6), model.names[i]
 
 
-def truth_model(path, changes: dict, n_rays: int):
-    """The calibration model of ``path`` and the theta that makes its numbers ``changes``."""
+def truth_model(path, changes: dict, n_rays: int, only=None):
+    """The calibration model of ``path`` (fitting ``only`` those numbers, if given) and the theta that
+    makes its numbers ``changes``."""
     raw = raw_of(path)
     raw["rays"] = n_rays
-    model = CalibrationModel(make_beamline(raw), n_rays=n_rays)
+    model = CalibrationModel(make_beamline(raw), n_rays=n_rays, only=only)
     theta = np.zeros(model.size)
     drawing = model.physical(theta)
     for name, value in changes.items():
@@ -242,20 +243,12 @@ def test_calibration_recovers_a_kb_misalignment_and_bender_errors_from_50_measur
         "surface.m1.q": 1212.0,  # mm: the benders' image distances, 1 % off
         "surface.m2.q": 792.0,
     }
-    raw["rays"] = 1024
-    model = CalibrationModel(make_beamline(raw), n_rays=1024, only=tuple(errors))
-    theta = np.zeros(model.size)
-    drawing = model.physical(theta)
-    for name, value in errors.items():
-        p = model.parameters[model.names.index(name)]
-        theta[model.names.index(name)] = (
-            np.log(value / drawing[name][0]) if p.log else value - drawing[name][0]
-        ) / p.sigma
+    model, theta = truth_model(KB, errors, 1024, only=tuple(errors))
     beamline = model.beamline
     low, high = beamline.dof_bounds
     dofs = np.random.default_rng(3).uniform(low / 2, high / 2, (50, len(low)))
     with torch.no_grad():
-        states, valid = model.states(torch.as_tensor(theta), torch.as_tensor(dofs))
+        states, valid = model.states(theta, torch.as_tensor(dofs))
     data = Dataset("<truth>", "0" * 64, "offsets", dofs, states.numpy(), valid.numpy())
     result = calibrate(
         beamline,

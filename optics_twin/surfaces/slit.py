@@ -12,11 +12,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar, Literal
 
-import torch
 from pydantic import model_validator
 
 from optics_twin.spec import DofRange, ElementBase, RectangularApertureSpec
-from optics_twin.surfaces.base import Surface, _shift_to_vertex_plane, register
+from optics_twin.surfaces.base import register
+from optics_twin.surfaces.quadric import Plane
 
 
 class SlitSpec(ElementBase):
@@ -39,21 +39,9 @@ class SlitSpec(ElementBase):
 
 @register
 @dataclass(frozen=True)
-class Slit(Surface):
+class Slit(Plane):
     """The opening's plane z = 0, crossed from either side; the tracer passes rays unchanged."""
 
     type_name: ClassVar[str] = "slit"
     spec: ClassVar[type] = SlitSpec
     reflects: ClassVar[bool] = False
-
-    def sag(self, x, y):
-        return x * 0.0
-
-    def intersect(self, o, d, inside=None):
-        _, t0 = _shift_to_vertex_plane(o, d)
-        hit = (d[:, 2].abs() >= 1e-12) & (t0 > 0)
-        return torch.where(hit, t0, 0.0), hit
-
-    def normal(self, p):
-        zero = torch.zeros_like(p[:, 0])
-        return torch.stack([zero, zero, zero + 1.0], dim=1)
