@@ -283,3 +283,20 @@ def test_the_environment_reports_the_flux_beside_the_papers_four_numbers():
     dofs = info["dofs"]
     states, _ = optics_twin.load(KB).state(dofs[None], flux=True)
     assert info["flux"] == pytest.approx(states[0, 4])
+
+
+def test_an_aligners_episodes_record_the_flux_of_every_reading():
+    from optics_twin.backends import RaytraceBackend
+    from rl.aligners import ModelAligner, run_aligner
+    from rl.env import AlignmentTask
+    from rl.evaluate import evaluation_pairs
+
+    beamline = optics_twin.load(KB)
+    task = AlignmentTask(RaytraceBackend(beamline))
+    pairs = evaluation_pairs(task, 3, seed=0)
+    result = run_aligner(ModelAligner(beamline), task, pairs, max_steps=3, epsilon=1e-4)
+    assert result.flux is not None and result.flux.shape == (3, 4)
+    last = result.dofs[np.arange(3), result.steps.clip(max=3)]
+    states, _ = beamline.state(last, flux=True)
+    measured = result.flux[np.arange(3), result.steps.clip(max=3)]
+    assert np.allclose(measured[np.isfinite(measured)], states[np.isfinite(measured), 4])

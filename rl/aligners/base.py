@@ -32,8 +32,9 @@ class Aligner(Protocol):
 class EpisodeResult:
     """Per-episode outcomes of :func:`run_aligner` and the paper's two metrics."""
 
-    def __init__(self, success, steps, final_wmae, lost, history, attention=None, dofs=None, states=None):
+    def __init__(self, success, steps, final_wmae, lost, history, attention=None, dofs=None, states=None, flux=None):
         self.success, self.steps, self.final_wmae, self.lost = success, steps, final_wmae, lost
+        self.flux = flux  # (n, max_steps + 1) the flux (0-1) of each step's reading, NaN where none was read
         self.history = history  # (n, max_steps + 1) WMAE after each step (mm; held after the end, inf if lost)
         self.attention = attention  # (n, max_steps, D) or None
         self.dofs, self.states = dofs, states  # (n, max_steps + 1, D) and (n, max_steps + 1, 4) per step
@@ -73,10 +74,12 @@ def run_aligner(aligner: Aligner, task: AlignmentTask, pairs, max_steps: int, ep
     history[:, 0] = wmae(states, targets, task.beta)
     dofs_path = np.repeat(dofs[:, None], max_steps + 1, axis=1)
     states_path = np.repeat(states[:, None], max_steps + 1, axis=1)
+    flux_path = np.full((n, max_steps + 1), np.nan)  # the start's flux is not in the pairs
     attention = []
     for k in range(1, max_steps + 1):
         history[:, k] = history[:, k - 1]
         dofs_path[:, k], states_path[:, k] = dofs_path[:, k - 1], states_path[:, k - 1]
+        flux_path[:, k] = flux_path[:, k - 1]
         active = ~done
         if not active.any():
             continue
@@ -86,6 +89,8 @@ def run_aligner(aligner: Aligner, task: AlignmentTask, pairs, max_steps: int, ep
             attention.append(weights)
         moved, _ = task.move(dofs[active], actions[active])
         new_states, valid = task.measure(moved)
+        if task.last_flux is not None:  # the ray-tracing backends read it beside the spot
+            flux_path[np.flatnonzero(active), k] = task.last_flux
         dofs[active], states[active] = moved, new_states
         aligner.observe(active, moved, new_states, valid)
         idx = np.flatnonzero(active)
@@ -97,6 +102,6 @@ def run_aligner(aligner: Aligner, task: AlignmentTask, pairs, max_steps: int, ep
         success[idx[reached]], steps[idx[reached]] = True, k
         done[idx[reached | ~valid]] = True
     final = np.where(lost, np.inf, wmae(states, targets, task.beta))
-    return EpisodeResult(
-        success, steps, final, lost, history, np.stack(attention, axis=1) if attention else None, dofs_path, states_path
-    )
+    weights = np.stack(attention, axis=1) if attention else None
+    flux = flux_path if np.isfinite(flux_path).any() else None
+    return EpisodeResult(success, steps, final, lost, history, weights, dofs_path, states_path, flux)
