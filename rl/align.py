@@ -32,6 +32,7 @@ from optics_twin.schema import BeamlineError
 from rl.aligners import ALIGNER_METHODS, make_aligner, run_aligner
 from rl.aligners.guard import DEFAULT_MARGIN, check_guard_options, guarded
 from rl.env import AlignmentTask
+from rl.tolerance import Tolerance
 
 METHODS = ALIGNER_METHODS
 
@@ -62,6 +63,12 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--start", type=offsets_argument, help="start DOF offsets, comma-separated (mm, deg)")
     parser.add_argument("--seed", type=cli.seed, default=0, help="seed of the random start and target")
     parser.add_argument("--epsilon", type=cli.positive_float, default=0.05, help="success threshold on WMAE, mm")
+    parser.add_argument(
+        "--tolerance",
+        type=Tolerance.parse,
+        help="also required: a bound on each quantity, e.g. cx=0.002,cy=0.002,a=10%%,b=10%% (mm, or %% of the "
+        "target's size; centre= and size= set two at once)",
+    )
     parser.add_argument("--max-steps", type=cli.positive_int, default=10, help="moves allowed")
     parser.add_argument(
         "--guard",
@@ -91,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         backend = make_backend(args.backend, args.beamline, args.surrogate)
         model = load(args.model) if args.model else backend.beamline
-        task = AlignmentTask(backend, epsilon=args.epsilon, max_steps=args.max_steps)
+        task = AlignmentTask(backend, epsilon=args.epsilon, max_steps=args.max_steps, tolerance=args.tolerance)
         options = {}
         if args.start is not None:
             if len(args.start) != task.n_dofs:
@@ -125,6 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     report = {
         "method": aligner.name,
         "target": pairs[2][0].round(6).tolist(),
+        "tolerance": args.tolerance.describe() if args.tolerance else None,
         "success": bool(result.success[0]),
         "beam_lost": bool(result.lost[0]),
         "steps": steps,
@@ -139,7 +147,14 @@ def main(argv: list[str] | None = None) -> int:
             wmae_text = "beam lost" if not np.isfinite(s["wmae"]) else f"WMAE {s['wmae']:.4f} mm"
             print(f"  step {s['step']:2d}: state {np.round(s['state'], 4).tolist()}  {wmae_text}")
         verdict = "aligned" if report["success"] else ("beam lost" if report["beam_lost"] else "not aligned")
-        print(f"{verdict} (epsilon {args.epsilon} mm) after {steps[-1]['step']} of {args.max_steps} steps")
+        criteria = f"epsilon {args.epsilon} mm" + (f"; {args.tolerance.describe()}" if args.tolerance else "")
+        print(f"{verdict} ({criteria}) after {steps[-1]['step']} of {args.max_steps} steps")
+        if not report["success"] and not report["beam_lost"]:
+            final, target = np.array(steps[-1]["state"]), pairs[2][0]
+            out = [f"WMAE {steps[-1]['wmae']:.4g} mm > epsilon"] if steps[-1]["wmae"] > args.epsilon else []
+            if args.tolerance is not None and not args.tolerance.within(final, target)[0]:
+                out.append(args.tolerance.misses(final, target))
+            print("out: " + "; ".join(out))
     return 0 if report["success"] else 1
 
 

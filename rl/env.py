@@ -85,8 +85,10 @@ class AlignmentTask:
         max_steps: int = 50,
         lost_penalty: float | None = None,
         start_window: tuple[float, float] | None = None,
+        tolerance=None,
     ):
         _check_number("epsilon", epsilon, low=0.0, strict=True)
+        self.tolerance = tolerance  # an rl.tolerance.Tolerance, required beside epsilon where given
         _check_number("beta", beta, low=0.0)
         if lost_penalty is not None:  # a penalty: rewards are never positive, which the critic's clip relies on
             _check_number("lost_penalty", lost_penalty)
@@ -115,7 +117,10 @@ class AlignmentTask:
         return np.where(lost, self.lost_penalty, -wmae(achieved, desired, self.beta)).astype(np.float32)
 
     def success(self, achieved, desired, lost) -> np.ndarray:
-        return ~lost & (wmae(achieved, desired, self.beta) <= self.epsilon)
+        reached = ~lost & (wmae(achieved, desired, self.beta) <= self.epsilon)
+        if self.tolerance is not None:
+            reached = reached & self.tolerance.within(achieved, desired)
+        return reached
 
     def normalised(self, dofs: np.ndarray) -> np.ndarray:
         return (2.0 * (dofs - self.low) / (self.high - self.low) - 1.0).astype(np.float32)
@@ -212,6 +217,8 @@ class BeamlineAlign(gym.Env):
             and target spots must be centred (default: anywhere the beam arrives); with a backend whose
             camera is wider than the real one (``Beamline.with_wider_camera``), episodes start and aim
             on the real sensor but do not end when the spot strays past its edge.
+        tolerance: an :class:`rl.tolerance.Tolerance` (or its text, ``"cx=0.002,a=10%"``) also required for
+            success, per quantity; the reward stays the paper's.
     """
 
     metadata = {"render_modes": []}
@@ -228,11 +235,16 @@ class BeamlineAlign(gym.Env):
         n_rays: int | None = None,
         device: str | None = None,
         start_window: tuple[float, float] | None = None,
+        tolerance=None,
     ):
         if isinstance(backend, str):
             options = {"n_rays": n_rays, "device": device} if backend == "raytrace" else {"device": device}
             backend = make_backend(backend, beamline, surrogate, **options)
-        self.task = AlignmentTask(backend, epsilon, beta, max_steps, lost_penalty, start_window)
+        if isinstance(tolerance, str):
+            from rl.tolerance import Tolerance
+
+            tolerance = Tolerance.parse(tolerance)
+        self.task = AlignmentTask(backend, epsilon, beta, max_steps, lost_penalty, start_window, tolerance)
         self.beamline = backend.beamline
         self.dof_names = self.beamline.dof_names
         self.observation_space, self.action_space = _spaces(self.task)

@@ -33,6 +33,7 @@ from rl.align import state_argument
 from rl.aligners.base import EpisodeResult, run_aligner
 from rl.aligners.policy import PolicyAligner, PolicyView
 from rl.env import AlignmentTask
+from rl.tolerance import Tolerance
 
 EvaluationResult = EpisodeResult  # the name the rest of the code and the tests know
 
@@ -69,6 +70,11 @@ def build_parser() -> cli.Parser:
     parser.add_argument("checkpoint", help="agent checkpoint (.pt)")
     parser.add_argument("--episodes", type=cli.positive_int, default=500, help="number of (initial, target) pairs")
     parser.add_argument("--epsilon", type=cli.positive_float, default=0.05, help="success threshold on WMAE, mm")
+    parser.add_argument(
+        "--tolerance",
+        type=Tolerance.parse,
+        help="also required: a bound on each quantity (as rl.align's --tolerance: cx=0.002,a=10%%,...)",
+    )
     parser.add_argument("--max-steps", type=cli.positive_int, default=10, help="steps allowed per episode")
     parser.add_argument("--seed", type=cli.seed, default=0, help="seed of the (initial, target) pairs")
     parser.add_argument("--beamline", help="beamline YAML (default: the checkpoint's); must have the same physics")
@@ -103,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
         surrogate = args.surrogate or (config.get("surrogate") if backend_name == config["backend"] else None)
         backend = make_backend(backend_name, args.beamline or config["beamline"], surrogate)
         check_agent_beamline(backend.beamline, saved, args.checkpoint, args.allow_other_beamline)
-        task = AlignmentTask(backend, epsilon=args.epsilon, max_steps=args.max_steps)
+        task = AlignmentTask(backend, epsilon=args.epsilon, max_steps=args.max_steps, tolerance=args.tolerance)
         with torch.no_grad():
             result = run_episodes(
                 agent,

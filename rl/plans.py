@@ -60,6 +60,7 @@ def align(
     travel_cap: float | None = None,
     readout: AlignerReadout | None = None,
     md: dict | None = None,
+    tolerance=None,
 ):
     """The alignment plan (see the module docstring).
 
@@ -67,7 +68,8 @@ def align(
         aligner: an :class:`rl.aligners.Aligner` (its ``propose`` returns actions in [-1, 1] per DOF).
         motors: DOF name -> positioner, in the beamline's DOF order; camera: a
             :class:`~optics_twin.devices.TwinCamera` or anything with the same readings.
-        target: ``[cx, cy, a, b]`` mm. epsilon: success threshold on WMAE, mm.
+        target: ``[cx, cy, a, b]`` mm. epsilon: success threshold on WMAE, mm. tolerance: an
+            :class:`rl.tolerance.Tolerance` also required, per quantity (the message says what is out).
         travel_cap: largest move of any motor per step, as a fraction of its step size (default 1).
     Returns (through ``yield from``): a dict with ``success``, ``steps``, ``wmae`` and ``message``.
     """
@@ -92,6 +94,9 @@ def align(
     }
     outcome = {"success": False, "steps": 0, "wmae": float("inf"), "message": ""}
 
+    def aligned(error: float, state) -> bool:
+        return error <= epsilon and (tolerance is None or bool(tolerance.within(state, target)[0]))
+
     @bpp.run_decorator(md=metadata)
     def inner():
         dofs = np.array([motors[n].position for n in names])  # the encoders' readback
@@ -107,7 +112,7 @@ def align(
         good = dofs.copy()
         active = np.ones(1, bool)
         for k in range(1, max_steps + 1):
-            if error <= epsilon:
+            if aligned(error, state):
                 break
             actions = np.asarray(aligner.propose(active), float)[0]
             wanted = np.clip(dofs + np.clip(actions * task.steps_per_action, -cap, cap), task.low, task.high)
@@ -126,8 +131,13 @@ def align(
             error = float(wmae(state, target))
             yield from _record(readout, k, error, target, _attention(aligner), "", devices)
         outcome["wmae"] = error
-        outcome["success"] = error <= epsilon
-        outcome["message"] = "aligned" if outcome["success"] else f"not within {epsilon} mm after {max_steps} steps"
+        outcome["success"] = aligned(error, state)
+        if outcome["success"]:
+            outcome["message"] = "aligned"
+        elif tolerance is not None and not tolerance.within(state, target)[0]:
+            outcome["message"] = f"not within tolerance after {max_steps} steps: {tolerance.misses(state, target)}"
+        else:
+            outcome["message"] = f"not within {epsilon} mm after {max_steps} steps"
 
     yield from inner()
     return outcome

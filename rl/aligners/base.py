@@ -60,14 +60,21 @@ class EpisodeResult:
 def run_aligner(aligner: Aligner, task: AlignmentTask, pairs, max_steps: int, epsilon: float) -> EpisodeResult:
     """Run ``aligner`` on every (initial DOFs, initial states, targets) pair at once.
 
-    An episode succeeds at the first step k <= max_steps whose WMAE to the target is <= epsilon (k = 0
-    if the initial state already is); losing the beam ends it unsuccessfully. Each step is one batched
+    An episode succeeds at the first step k <= max_steps whose WMAE to the target is <= epsilon (and,
+    where the task has a :class:`~rl.tolerance.Tolerance`, whose every quantity is within it; k = 0 if
+    the initial state already is); losing the beam ends it unsuccessfully. Each step is one batched
     measurement of the episodes still running.
     """
     dofs, states, targets = (np.array(a, float) for a in pairs)
     n = len(dofs)
     aligner.reset(task, dofs.copy(), states.copy(), targets.copy())
-    done = wmae(states, targets, task.beta) <= epsilon
+    tolerance = getattr(task, "tolerance", None)
+
+    def reached(errors, achieved, desired):
+        ok = errors <= epsilon
+        return ok & tolerance.within(achieved, desired) if tolerance is not None else ok
+
+    done = reached(wmae(states, targets, task.beta), states, targets)
     success, steps = done.copy(), np.where(done, 0, max_steps)
     lost = np.zeros(n, bool)
     history = np.empty((n, max_steps + 1))
@@ -98,9 +105,9 @@ def run_aligner(aligner: Aligner, task: AlignmentTask, pairs, max_steps: int, ep
         errors = np.where(valid, wmae(new_states, targets[active], task.beta), np.inf)
         history[idx, k] = errors
         dofs_path[idx, k], states_path[idx, k] = moved, new_states
-        reached = errors <= epsilon
-        success[idx[reached]], steps[idx[reached]] = True, k
-        done[idx[reached | ~valid]] = True
+        hit = reached(errors, new_states, targets[active]) & valid
+        success[idx[hit]], steps[idx[hit]] = True, k
+        done[idx[hit | ~valid]] = True
     final = np.where(lost, np.inf, wmae(states, targets, task.beta))
     weights = np.stack(attention, axis=1) if attention else None
     flux = flux_path if np.isfinite(flux_path).any() else None
