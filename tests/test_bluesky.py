@@ -124,13 +124,39 @@ def test_plan_records_every_step_and_honours_limits_and_travel_cap():
     assert result["steps"] >= 1
 
 
+class SmallThenLarge:
+    """A small move (the beam stays on the camera), then the largest of every motor (the beam leaves it)."""
+
+    name = "small then large"
+
+    def reset(self, task, dofs, states, targets):
+        self.n, self.k = dofs.shape[1], 0
+
+    def propose(self, active):
+        self.k += 1
+        action = np.full((1, self.n), 5.0)  # beyond [-1, 1]: the plan caps it, as Pushy's
+        if self.k == 1:
+            action[:] = 0.0
+            action[0, 0] = 0.05  # m1.x: 0.05 mm
+        return action
+
+    def observe(self, *args):
+        pass
+
+
 def test_a_lost_beam_returns_to_the_last_position_where_it_was_seen():
+    """Not to the start: the plan's motors end where the camera last saw the beam (after the small move)."""
     sim = SimulatedBeamline.from_yaml(SYSTEM1, camera=CameraModel.ideal())
     engine = RunEngine({}, call_returns_result=True)
-    result = engine(align(Pushy(), sim.motors, sim.camera, [1.0, 1.0, 0.12, 0.1], 0.05, 10)).plan_result
-    assert "beam lost" in result["message"]
+    result = engine(align(SmallThenLarge(), sim.motors, sim.camera, [1.0, 1.0, 0.12, 0.1], 0.05, 10)).plan_result
+    assert "beam lost at step 2" in result["message"]
+    names = sim.beamline.dof_names
+    positions = np.array([sim.motors[n].position for n in names])
+    seen = np.zeros(len(names))
+    seen[0] = 0.05 * sim.beamline.dof_steps[0]  # where step 1 left the optics
+    assert np.allclose(positions, seen, atol=1e-12)
     sim.camera.trigger()
-    assert sim.camera.state()[1]  # back where the camera saw the beam
+    assert sim.camera.state()[1]  # and the camera sees the beam there
 
 
 def test_the_plan_reproduces_rl_evaluate_episode_for_episode():
