@@ -25,7 +25,7 @@ import torch
 
 from optics_twin import cli
 from optics_twin.beamline import Beamline, load
-from optics_twin.errors import OpticsTwinError, error_exit
+from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from optics_twin.schema import MAX_RAYS, BeamlineError
 
 
@@ -184,6 +184,20 @@ def sensitivity(beamline: Beamline, settings: dict[str, float]) -> dict:
     }
 
 
+def recorder(name: str = "rerun"):
+    """The trace recorder a viewer package registers (entry point group ``optics_twin.recorders``; the
+    project's own is ``viz.rerun_log:record_trace``): the core names no viewer, so it imports none."""
+    from importlib.metadata import entry_points
+
+    for entry in entry_points(group="optics_twin.recorders"):
+        if entry.name == name:
+            return entry.load()
+    raise UsageError(
+        f"--rerun and --save need a {name!r} recorder, which a viewer package registers (the project's viz, "
+        "installed with it: pip install -e .)"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -207,8 +221,7 @@ def main(argv: list[str] | None = None) -> int:
             device=args.device,
         )
         if args.rerun or args.save:
-            from viz.rerun_log import record_trace
-
+            record_trace = recorder()
             record_trace(
                 beamline,
                 beamline.offsets_from_settings(parse_settings(args.settings)),
