@@ -4,10 +4,10 @@
 maps DOF offsets (mm, degrees) to the detector spot ``[cx, cy, a, b]`` (mm) and a beam-arrived mask.
 """
 
-from optics_twin.beamline import Beamline, Dof, Spot, load
+from optics_twin.beamline import Beamline, Dof, Scene, Spot, load
 from optics_twin.schema import BeamlineError
 
-__all__ = ["Beamline", "BeamlineError", "Dof", "Spot", "load"]
+__all__ = ["Beamline", "BeamlineError", "Dof", "Scene", "Spot", "load"]
 __version__ = "0.1.0"
 
 

@@ -74,6 +74,16 @@ class Dof:
 
 
 @dataclass
+class Scene:
+    """Everything a picture of one configuration needs, from one trace: the spot (with every ray's path and
+    fate) and the world poses (mm, degrees) the elements were traced at."""
+
+    spot: Spot
+    mirror_poses: np.ndarray  # (K, 6)
+    detector_pose: np.ndarray  # (6,)
+
+
+@dataclass
 class Spot:
     """The detector's reading for a batch: spot statistics, ray counts and where rays were lost."""
 
@@ -481,6 +491,14 @@ class Beamline:
         result = self.trace(dofs, **kwargs)
         lost = result.lost_counts(self.element_names)
         return Spot(stats=self.read(result, dofs), launched=result.u.shape[-1], lost=lost, result=result)
+
+    def scene(self, dofs=None, *, offsets=None, n_rays: int | None = None, seed: int | None = None) -> Scene:
+        """One configuration (``dofs`` (D,) or (1, D), mm and degrees; ``offsets`` as for :meth:`poses`) traced
+        with every ray's path, and the poses it was traced at: what the viewers draw, in one call."""
+        dofs_t = None if dofs is None else self._as_dofs(np.atleast_2d(dofs), torch.float64, None)
+        spot = self.spot(dofs_t, offsets=offsets, n_rays=n_rays, seed=seed, paths=True)
+        mirrors, detector = self.poses(dofs_t, offsets)
+        return Scene(spot, mirrors[0].detach().numpy(), detector[0].detach().numpy())
 
     def read(self, result: TraceResult, dofs=None, sensor=None) -> SpotStats:
         """The spot of a trace of this beamline at ``dofs`` (mm, degrees; for the readout's slopes) as the

@@ -194,8 +194,8 @@ def _view(ax, beamline, strips, mirrors, detector, source, axis: int, label: str
 def draw(beamline: Beamline, offsets=None, max_rays: int = 60):
     """The figure (top view, side view, detector) for one configuration; for a beamline whose optics sit
     at the end of a long drift (X-ray), a second row shows the optics' region stretched across."""
-    spot = beamline.spot(offsets=offsets, paths=True)
-    mirrors, detector = (p[0].numpy() for p in beamline.poses(offsets=offsets))
+    scene = beamline.scene(offsets=offsets)
+    spot, mirrors, detector = scene.spot, scene.mirror_poses, scene.detector_pose
     strips = ray_strips(beamline, spot, max_rays=max_rays)
     source = np.asarray(beamline.source.position, dtype=float)
     window = optics_window(mirrors, detector, source)

@@ -88,6 +88,7 @@ def close_recording(rec) -> None:
         ) from None
     finally:
         rec.disconnect()
+        _MESHES_LOGGED.discard(id(rec))
 
 
 def _spawn_viewer(rec, default_blueprint) -> None:
@@ -115,13 +116,18 @@ def _log_transform(rec, path: str, pose: np.ndarray, static: bool) -> None:
     rec.log(path, rr.Transform3D(translation=pose[:3], mat3x3=rotation), static=static)
 
 
-def log_beamline(rec, beamline: Beamline, dofs=None, offsets=None, static: bool = True) -> None:
-    """Mirrors (meshes, static) placed by their poses (static, or on the current time for episodes)."""
-    mirror_poses, detector_pose = _element_poses(beamline, dofs, offsets)
+_MESHES_LOGGED: set[int] = set()  # recordings (by id) whose static meshes are already logged
+
+
+def log_beamline(rec, beamline: Beamline, dofs=None, offsets=None, static: bool = True, poses=None) -> None:
+    """Mirrors (meshes, static) placed by their poses (static, or on the current time for episodes);
+    ``poses``: ``(mirror poses (K, 6), detector pose (6,))`` already computed (a :class:`Scene`'s)."""
+    mirror_poses, detector_pose = poses if poses is not None else _element_poses(beamline, dofs, offsets)
+    first = static or id(rec) not in _MESHES_LOGGED
     for mirror, pose in zip(beamline.mirrors, mirror_poses, strict=True):
         path = f"world/beamline/{mirror.name}"
         _log_transform(rec, path, pose, static)
-        if static or not getattr(rec, "_optics_twin_meshes", False):
+        if first:
             mesh = mirror_mesh(mirror)
             rec.log(
                 f"{path}/surface",
@@ -142,7 +148,7 @@ def log_beamline(rec, beamline: Beamline, dofs=None, offsets=None, static: bool 
         static=True,
     )
     rec.log("world/source", rr.Points3D([beamline.source.position], radii=1.0, labels=["source"]), static=True)
-    rec._optics_twin_meshes = True
+    _MESHES_LOGGED.add(id(rec))
 
 
 def ray_strips(beamline: Beamline, spot: Spot, index: int = 0, max_rays: int = 200) -> dict[str, list[np.ndarray]]:
@@ -252,11 +258,11 @@ def record_trace(
     beamline: Beamline, offsets=None, n_rays=None, seed=None, save=None, spawn=False, max_rays: int = 200
 ) -> dict:
     """Trace one configuration with paths and log it all; return counts of what was logged."""
-    spot = beamline.spot(offsets=offsets, n_rays=n_rays, seed=seed, paths=True)
-    mirror_poses, detector_pose = _element_poses(beamline, offsets=offsets)
+    scene = beamline.scene(offsets=offsets, n_rays=n_rays, seed=seed)
+    spot, mirror_poses, detector_pose = scene.spot, scene.mirror_poses, scene.detector_pose
     window = optics_window(mirror_poses, detector_pose, np.asarray(beamline.source.position, float))
     rec = open_recording(f"trace-{beamline.name}", save=save, spawn=spawn, optics=window is not None)
-    log_beamline(rec, beamline, offsets=offsets)
+    log_beamline(rec, beamline, poses=(mirror_poses, detector_pose))
     strips = log_rays(rec, beamline, spot, max_rays=max_rays)
     hits = log_detector(rec, beamline, spot)
     if window is not None:
