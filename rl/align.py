@@ -31,7 +31,7 @@ from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.schema import BeamlineError
 from rl.aligners import ALIGNER_METHODS, make_aligner, run_aligner
 from rl.aligners.guard import DEFAULT_MARGIN, check_guard_options, guarded
-from rl.env import AlignmentTask
+from rl.env import AlignmentTask, wmae
 from rl.tolerance import Tolerance
 
 METHODS = ALIGNER_METHODS
@@ -119,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
         result = run_aligner(aligner, task, pairs, args.max_steps, args.epsilon)
     except OpticsTwinError as error:
         return error_exit(error)
-    end = int(result.steps[0]) if result.success[0] else int(np.isfinite(result.history[0]).sum() - 1)
+    end = int(result.last[0])
     steps = [
         {
             "step": k,
@@ -129,7 +129,11 @@ def main(argv: list[str] | None = None) -> int:
         }
         for k in range(end + 1)
     ]
+    gave_up = getattr(aligner, "gave_up", None)
+    unreachable = bool(gave_up is not None and gave_up[0] and not result.success[0])
     report = {
+        "unreachable": unreachable,
+        "closest": aligner.closest[0].round(6).tolist() if unreachable else None,
         "method": aligner.name,
         "target": pairs[2][0].round(6).tolist(),
         "tolerance": args.tolerance.describe() if args.tolerance else None,
@@ -149,6 +153,12 @@ def main(argv: list[str] | None = None) -> int:
         verdict = "aligned" if report["success"] else ("beam lost" if report["beam_lost"] else "not aligned")
         criteria = f"epsilon {args.epsilon} mm" + (f"; {args.tolerance.describe()}" if args.tolerance else "")
         print(f"{verdict} ({criteria}) after {steps[-1]['step']} of {args.max_steps} steps")
+        if unreachable:
+            print(
+                f"the target cannot be reached: the model's closest spot is {np.round(aligner.closest[0], 5).tolist()} "
+                f"mm (WMAE {float(wmae(aligner.closest[0], pairs[2][0])):.4g} mm from the target); stopped at step "
+                f"{steps[-1]['step']}"
+            )
         if not report["success"] and not report["beam_lost"]:
             final, target = np.array(steps[-1]["state"]), pairs[2][0]
             out = [f"WMAE {steps[-1]['wmae']:.4g} mm > epsilon"] if steps[-1]["wmae"] > args.epsilon else []

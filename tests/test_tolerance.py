@@ -104,3 +104,30 @@ def test_the_environment_takes_a_tolerance():
     off = state + [0.09, 0.0, 0.0, 0.0]
     assert not env.task.success(off, state, np.zeros(1, bool))[0]
     assert env.task.success(state, state, np.zeros(1, bool))[0]
+
+
+def test_an_unreachable_target_is_named_and_the_aligner_stops_on_its_plateau(capsys):
+    """A focus smaller than the source's image: the model-based aligner says so, with the nearest spot the
+    optics make, and stops instead of spending its budget (issue 38: it moved for 6 steps on a plateau)."""
+    from rl.align import main
+
+    args = ["--beamline", str(KB), "--method", "gradient", "--target", "0,0,0.0005,0.0005", "--epsilon", "0.001"]
+    assert main([*args, "--max-steps", "10", "--json"]) == 1
+    import json
+
+    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert report["unreachable"] and len(report["steps"]) <= 6  # stopped on its plateau, not after ten moves
+    closest = np.array(report["closest"])
+    assert closest[2] > 0.004 and closest[3] > 0.001  # the optics' smallest spot: ~5.4 x 1.6 um
+
+
+def test_a_reachable_target_is_not_given_up():
+    from rl.aligners import ModelAligner
+    from rl.evaluate import evaluation_pairs
+
+    beamline = optics_twin.load(KB)
+    task = AlignmentTask(RaytraceBackend(beamline))
+    pairs = evaluation_pairs(task, 8, seed=1)
+    aligner = ModelAligner(beamline)
+    result = run_aligner(aligner, task, pairs, max_steps=5, epsilon=0.001)
+    assert result.success.all() and not aligner.gave_up.any()

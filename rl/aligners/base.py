@@ -32,8 +32,11 @@ class Aligner(Protocol):
 class EpisodeResult:
     """Per-episode outcomes of :func:`run_aligner` and the paper's two metrics."""
 
-    def __init__(self, success, steps, final_wmae, lost, history, attention=None, dofs=None, states=None, flux=None):
+    def __init__(
+        self, success, steps, final_wmae, lost, history, attention=None, dofs=None, states=None, flux=None, last=None
+    ):
         self.success, self.steps, self.final_wmae, self.lost = success, steps, final_wmae, lost
+        self.last = last  # (n,) the last step that measured (an episode may stop early: success, loss, give-up)
         self.flux = flux  # (n, max_steps + 1) the flux (0-1) of each step's reading, NaN where none was read
         self.history = history  # (n, max_steps + 1) WMAE after each step (mm; held after the end, inf if lost)
         self.attention = attention  # (n, max_steps, D) or None
@@ -62,7 +65,8 @@ def run_aligner(aligner: Aligner, task: AlignmentTask, pairs, max_steps: int, ep
 
     An episode succeeds at the first step k <= max_steps whose WMAE to the target is <= epsilon (and,
     where the task has a :class:`~rl.tolerance.Tolerance`, whose every quantity is within it; k = 0 if
-    the initial state already is); losing the beam ends it unsuccessfully. Each step is one batched
+    the initial state already is); losing the beam ends it unsuccessfully, and so does an aligner's
+    ``gave_up`` (a target it says cannot be reached: the episode stops there). Each step is one batched
     measurement of the episodes still running.
     """
     dofs, states, targets = (np.array(a, float) for a in pairs)
@@ -82,6 +86,7 @@ def run_aligner(aligner: Aligner, task: AlignmentTask, pairs, max_steps: int, ep
     dofs_path = np.repeat(dofs[:, None], max_steps + 1, axis=1)
     states_path = np.repeat(states[:, None], max_steps + 1, axis=1)
     flux_path = np.full((n, max_steps + 1), np.nan)  # the start's flux is not in the pairs
+    last = np.zeros(n, int)
     attention = []
     for k in range(1, max_steps + 1):
         history[:, k] = history[:, k - 1]
@@ -91,6 +96,12 @@ def run_aligner(aligner: Aligner, task: AlignmentTask, pairs, max_steps: int, ep
         if not active.any():
             continue
         actions = np.asarray(aligner.propose(active), float)
+        gave_up = getattr(aligner, "gave_up", None)  # an aligner that says the target cannot be reached stops
+        if gave_up is not None and (gave_up & active).any():
+            done[gave_up & active] = True
+            active = ~done
+            if not active.any():
+                continue
         weights = getattr(aligner, "last_attention", None)
         if weights is not None:
             attention.append(weights)
@@ -101,6 +112,7 @@ def run_aligner(aligner: Aligner, task: AlignmentTask, pairs, max_steps: int, ep
         dofs[active], states[active] = moved, new_states
         aligner.observe(active, moved, new_states, valid)
         idx = np.flatnonzero(active)
+        last[idx] = k
         lost[idx[~valid]] = True
         errors = np.where(valid, wmae(new_states, targets[active], task.beta), np.inf)
         history[idx, k] = errors
@@ -111,4 +123,4 @@ def run_aligner(aligner: Aligner, task: AlignmentTask, pairs, max_steps: int, ep
     final = np.where(lost, np.inf, wmae(states, targets, task.beta))
     weights = np.stack(attention, axis=1) if attention else None
     flux = flux_path if np.isfinite(flux_path).any() else None
-    return EpisodeResult(success, steps, final, lost, history, weights, dofs_path, states_path, flux)
+    return EpisodeResult(success, steps, final, lost, history, weights, dofs_path, states_path, flux, last)

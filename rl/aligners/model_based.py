@@ -20,6 +20,9 @@ not be the machine it runs on. At each step, for every episode at once:
    The model reads a spot on the camera's edge as the camera does (clipped moments); where the
    camera would see nothing, it traces with an unbounded sensor, so its gradients still exist where
    the real camera's edge, or a machine that differs from the model, would cut the spot;
+   Where a model that has predicted every measurement finds, restarts included, nothing better than
+   where the motors stand, the target is beyond what the optics make: ``gave_up`` says so (the episode
+   loop stops there) and ``closest`` is the nearest spot the model can make;
 3. it moves towards that solution by at most one step per DOF, and by less inside a trust region
    that halves after a move that made the spot worse and doubles (to one step) after one that did
    at least half of what the model promised; until the model has proven right, a target on the
@@ -158,6 +161,8 @@ class ModelAligner:
         self.goal = np.full((n, d), np.nan)  # the last solve's answer: a restart refines it before it looks elsewhere
         self.anchor = dofs.copy()  # where predictions start from: the best position measured so far
         self.anchor_mismatch = self.mismatch.copy()
+        self.gave_up = np.zeros(n, bool)  # the model says the target cannot be reached (a plateau): stop
+        self.closest = np.full((n, 4), np.nan)  # ... and the nearest spot it can make (mm)
 
     def _near_edge(self, states):
         """Rows whose (unbounded) spot reaches within two semi-axes of the sensor's edge."""
@@ -213,9 +218,18 @@ class ModelAligner:
         q, cost, first = self._solve(idx, start.copy(), aim)
         stuck = (q == start).all(1)  # the model found no better point: take its first Gauss-Newton step anyway
         q[stuck] = first[stuck]
-        short = np.flatnonzero((cost > RESTART_COST) & faithful)
-        if self.restarts and len(short):  # a local minimum: solve again from random starts around q*
+        # a local minimum (or a faithful model that finds nothing better than where the motors stand): solve
+        # again from random starts around q*
+        stalled = faithful & (cost > SOLVED_COST) & (self.before[idx] <= 1.05 * cost + 1e-12)
+        short = np.flatnonzero(((cost > RESTART_COST) & faithful) | stalled)
+        if self.restarts and len(short):
             q[short], cost[short] = self._restart(idx[short], start[short], q[short], cost[short])
+        # a target the optics cannot make: a model that has predicted every measurement finds nothing better,
+        # from its restarts too, than where the motors already stand (within 5 % of its cost): say so and stop
+        plateau = faithful & (cost > SOLVED_COST) & (self.before[idx] <= 1.05 * cost + 1e-12)
+        if plateau.any():
+            self.gave_up[idx[plateau]] = True
+            self.closest[idx[plateau]] = self._predicted(idx[plateau], q[plateau], jacobian=False)[0]
         self.goal[idx] = q
         move = np.clip(q - start, -self.step, self.step)
         move /= np.maximum(np.abs(move / self.step).max(1) / self.radius[idx], 1.0)[:, None]  # the trust region
