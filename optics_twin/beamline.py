@@ -478,7 +478,7 @@ class Beamline:
             if target == "aperture":
                 m = replace(m, aperture=replace(m.aperture, **{field: getattr(m.aperture, field) + dofs[:, j]}))
             else:
-                m = replace(m, surface=m.surface.with_shape(**{field: getattr(m.surface, field) + dofs[:, j]}))
+                m = replace(m, surface=m.surface.with_shape(**{field: m.surface.shape()[field] + dofs[:, j]}))
             mirrors[k] = m
         return mirrors
 

@@ -237,11 +237,6 @@ class HeightMapped(Surface):
     def with_shape(self, **values) -> HeightMapped:
         return HeightMapped(self.base.with_shape(**values), self.error)
 
-    def __getattr__(self, name):  # a bender reads the base's numbers (m1.R) through the wrapper
-        if name in ("base", "error") or name.startswith("__"):
-            raise AttributeError(name)
-        return getattr(self.base, name)
-
     def sag(self, x, y):
         if isinstance(x, torch.Tensor):
             return self.base.sag(x, y) + self.error.height(x, y)[0]
