@@ -1,8 +1,8 @@
 """How well each model of a beamline predicts measured samples it never saw, and how many it needs.
 
-    python benchmarks/calibration_report.py beamlines/system1.yaml ../shared/reference/system1_zemax.npz \
+    python benchmarks/calibration_report.py beamlines/system1.yaml data/reference/system1_zemax.npz \
         --out results/calibration/system1
-    python benchmarks/calibration_report.py beamlines/system2.yaml ../shared/reference/system2_zemax.npz \
+    python benchmarks/calibration_report.py beamlines/system2.yaml data/reference/system2_zemax.npz \
         --out results/calibration/system2 --sizes 50 200 1000 all
 
 On the held-out split that ``python -m optics_twin.calibrate`` uses by default (10 %, seed 0), for

@@ -1,7 +1,7 @@
 """Compare a beamline's twin with the paper's Zemax samples: state statistics and centre sensitivities.
 
-    python benchmarks/compare_reference.py beamlines/system1.yaml ../shared/reference/system1_zemax.npz
-    python benchmarks/compare_reference.py beamlines/system2.yaml ../shared/reference/system2_zemax.npz \
+    python benchmarks/compare_reference.py beamlines/system1.yaml data/reference/system1_zemax.npz
+    python benchmarks/compare_reference.py beamlines/system2.yaml data/reference/system2_zemax.npz \
         --convention absolute
 
 Draws random DOF vectors uniformly inside the YAML's ranges (seeded), traces them, and prints beside

@@ -124,7 +124,7 @@ def build_parser() -> cli.Parser:
         action="store_true",
         help="with --guard: where the guard would hold the policy still, take the model-based aligner's move",
     )
-    parser.add_argument("--paper-figures", default="results/paper_table1.csv", help="the paper's Table 1 (CSV)")
+    parser.add_argument("--paper-figures", default="data/reference/paper_table1.csv", help="the paper's Table 1 (CSV)")
     return parser
 
 

@@ -1,7 +1,7 @@
 """The paper's learned environment, rebuilt: an MLP from DOFs to the spot state, distilled from the twin.
 
     python -m optics_twin.surrogate fit beamlines/system1.yaml --samples 50000 --out runs/s1.pt
-    python -m optics_twin.surrogate fit beamlines/system1.yaml --data ../shared/reference/system1_zemax.npz \\
+    python -m optics_twin.surrogate fit beamlines/system1.yaml --data data/reference/system1_zemax.npz \\
         --out runs/s1_zemax.pt
     python -m optics_twin.surrogate report runs/s1.pt
 

@@ -257,7 +257,7 @@ def build_parser() -> cli.Parser:
     parser.add_argument(
         "--out", type=cli.output_folder, help="output folder (default: a new runs/benchmark/<beamline>_<machine>[-N])"
     )
-    parser.add_argument("--paper-figures", default="results/paper_table1.csv", help="the paper's Table 1 (CSV)")
+    parser.add_argument("--paper-figures", default="data/reference/paper_table1.csv", help="the paper's Table 1 (CSV)")
     return parser
 
 

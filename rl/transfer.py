@@ -8,7 +8,7 @@
     python -m rl.transfer machine-twin --system system2     # a traced judge where the MLP is noisier than eps
     python -m rl.transfer matrix --system system2 --machine twin --agents ...
 
-The protocol (docs/sim2real.md). Each ``../shared/reference/<system>_zemax.npz`` is split once, by a
+The protocol (docs/sim2real.md). Each ``data/reference/<system>_zemax.npz`` is split once, by a
 fixed seed, into a *calibration part* (``--calibration-samples``, 300 by default: what a user would
 measure in an hour) and a *machine part* (the rest). The **machine stand-in** is the paper's MLP
 fitted to the machine part only (its own held-out error is reported: a judge noisier than epsilon is
@@ -68,7 +68,7 @@ SPLIT_SEED = 20261214
 EPSILONS = (0.05, 0.1)
 MAX_KS = (10, 50)
 HOLD = 3  # readings in a row within epsilon for "held"
-REFERENCE = Path("../shared/reference")  # beside the repository; commands run from its root
+REFERENCE = Path("data/reference")  # committed with the repository (its README); commands run from its root
 
 
 def split_indices(n: int, calibration_samples: int, seed: int = SPLIT_SEED) -> tuple[np.ndarray, np.ndarray]:
@@ -466,7 +466,7 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     try:
         if args.command in ("prepare", "machine-twin") and not paths.data.is_file():
-            raise BeamlineError(f"{paths.data}: the reference data is not there (../shared/reference)")
+            raise BeamlineError(f"{paths.data}: the reference data is not there (run from the repository root)")
         if args.command == "prepare":
             report = prepare(paths, args.seed, args.quick)
             print(

@@ -1,4 +1,4 @@
-"""Shared helpers: small beamlines built in code, and the location of the shared reference data."""
+"""Shared helpers: small beamlines built in code, and the reference data that ships in data/reference."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from optics_twin.schema import parse_beamline
 os.environ.setdefault("TQDM_DISABLE", "1")  # progress bars are for people, not test logs
 
 REPO = Path(__file__).resolve().parents[1]
-REFERENCE = REPO.parent / "shared" / "reference"
+REFERENCE = REPO / "data" / "reference"
 
 
 def tiny_train_config(run_dir, **changes):
@@ -61,8 +61,7 @@ def collimated_onto(element: dict, detector_pose: dict, *, waist=1.0, divergence
 
 @pytest.fixture
 def reference_dir() -> Path:
-    if not REFERENCE.is_dir():
-        pytest.skip(f"reference data not found at {REFERENCE}")
+    """The paper's Zemax samples, committed with the repository (data/reference/README.md)."""
     return REFERENCE
 
 

@@ -1,5 +1,5 @@
 """The shipped paper beamlines: the beam arrives whole at nominal, the state's scales are the
-reference data's, and (when ../shared/reference is present) the centre's sensitivities match it."""
+reference data's, and (when data/reference is present) the centre's sensitivities match it."""
 
 import numpy as np
 import pytest

@@ -126,7 +126,6 @@ def test_a_missing_checkpoint_is_a_named_error(tmp_path, monkeypatch, capsys):
     assert "--guard-fallback needs --guard" in capsys.readouterr().err
 
 
-@pytest.mark.skipif(not (REPO / REFERENCE / "system1_zemax.npz").is_file(), reason="../shared/reference is absent")
 def test_spread_sets_a_spec_beside_the_twins_residual_on_its_calibration_part(monkeypatch, capsys):
     monkeypatch.chdir(REPO)
     assert main(["spread", "--spec", "beamlines/randomization_narrow.yaml", "--samples", "40"]) == 0
@@ -144,7 +143,6 @@ def test_matrix_on_a_missing_machine_twin_names_the_command_that_makes_it(tmp_pa
     assert "absent.yaml" in err and "rl.transfer machine-twin" in err
 
 
-@pytest.mark.skipif(not (REPO / REFERENCE / "system1_zemax.npz").is_file(), reason="../shared/reference is absent")
 @pytest.mark.slow
 def test_the_machine_twin_is_fitted_on_the_machine_part_only_and_judges_the_matrix(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(REPO)

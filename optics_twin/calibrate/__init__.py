@@ -1,9 +1,9 @@
 """Calibrate the twin to measurements: fit the beamline's real geometry through the differentiable tracer.
 
-    python -m optics_twin.calibrate beamlines/system1.yaml --data ../shared/reference/system1_zemax.npz \\
+    python -m optics_twin.calibrate beamlines/system1.yaml --data data/reference/system1_zemax.npz \\
         --out beamlines/system1_calibrated.yaml
     python -m optics_twin.calibrate report beamlines/system1_calibrated.yaml \\
-        --data ../shared/reference/system1_zemax.npz
+        --data data/reference/system1_zemax.npz
 
 A drawing is not the as-built beamline: poses are off, radii are off, the source points elsewhere,
 and motors do not move the optics exactly along the axes they are named after. Calibration takes a
