@@ -32,9 +32,16 @@ import time
 
 import numpy as np
 import torch
-from ophyd import Component, Device, Kind, Signal
-from ophyd.positioner import SoftPositioner
-from ophyd.status import DeviceStatus
+
+try:
+    from ophyd import Component, Device, Kind, Signal
+    from ophyd.positioner import SoftPositioner
+    from ophyd.status import DeviceStatus
+except ImportError as missing:  # the facility stack is an extra
+    from optics_twin.extras import require
+
+    require("bluesky", "optics_twin.devices")
+    raise missing
 
 from optics_twin.beamline import Beamline, load
 from optics_twin.camera import CameraModel, Grid, fit_spot, render

@@ -35,6 +35,7 @@ from optics_twin.backends import make_backend
 from optics_twin.beamline import load
 from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.errors import OpticsTwinError, error_exit
+from optics_twin.extras import require_baselines
 from optics_twin.randomize import PerturbedBackend, RandomizationSpec
 from optics_twin.schema import BeamlineError
 from rl.aligners.policy import PolicyView
@@ -293,6 +294,7 @@ def main(argv: list[str] | None = None) -> int:
             de_population=6, ga_population=6, pso_population=6, bo_random_points=100, cma_population=6
         )
     try:
+        require_baselines(args.methods, "rl.benchmark")
         backend = make_backend(args.backend, args.beamline, args.surrogate)
         beamline = backend.beamline
         model = load(args.model) if args.model else beamline

@@ -1,6 +1,6 @@
 """Run the whole loop as a beamline would: Bluesky's RunEngine, ophyd devices, the aligner as a plan.
 
-    python -m rl.bluesky_demo beamlines/system1.yaml --agent checkpoints/agents/system1-attention-42.pt
+    python -m rl.bluesky_demo beamlines/system1.yaml --agent checkpoints/agents/system1_paper_recipe_attention.pt
     python -m rl.bluesky_demo beamlines/system1.yaml --method gradient --seed 3
     python -m rl.bluesky_demo beamlines/system1.yaml --method blop --max-steps 30
     python -m rl.bluesky_demo beamlines/system1.yaml --agent CKPT --episodes 100 --camera exact   # = rl.evaluate
@@ -26,13 +26,12 @@ from optics_twin import cli
 from optics_twin.backends import RaytraceBackend
 from optics_twin.beamline import load
 from optics_twin.camera import CameraModel
-from optics_twin.devices import SimulatedBeamline
 from optics_twin.errors import OpticsTwinError, error_exit
+from optics_twin.extras import require
 from optics_twin.schema import BeamlineError
 from rl.aligners import ALIGNER_METHODS, make_aligner
 from rl.env import AlignmentTask
 from rl.evaluate import evaluation_pairs
-from rl.plans import align
 
 
 def build_parser() -> cli.Parser:
@@ -128,7 +127,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if method == "agent" and not args.agent:
             raise BeamlineError("--method agent needs --agent CHECKPOINT")
+        require("bluesky", "rl.bluesky_demo")
         from bluesky import RunEngine
+
+        from optics_twin.devices import SimulatedBeamline
+        from rl.plans import align
 
         beamline = load(args.beamline)
         camera = CameraModel.default().scaled(args.noise)

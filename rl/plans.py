@@ -19,9 +19,16 @@ the devices swapped for a facility's (docs/beamline-use.md), on the machine.
 from __future__ import annotations
 
 import numpy as np
-from bluesky import plan_stubs as bps
-from bluesky import preprocessors as bpp
-from ophyd import Component, Device, Kind, Signal
+
+try:
+    from bluesky import plan_stubs as bps
+    from bluesky import preprocessors as bpp
+    from ophyd import Component, Device, Kind, Signal
+except ImportError as missing:  # the facility stack is an extra
+    from optics_twin.extras import require
+
+    require("bluesky", "rl.plans")
+    raise missing
 
 from rl.env import wmae
 

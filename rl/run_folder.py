@@ -18,11 +18,13 @@ from __future__ import annotations
 import csv
 import json
 import shutil
+import sys
 from pathlib import Path
 
 import numpy as np
 
 from optics_twin.checkpoint_io import atomic_write
+from optics_twin.extras import installed
 from optics_twin.schema import BeamlineError
 
 RUN_FILES = ("config.json", "metrics.csv", "best.pt", "last.pt", "buffer.npz", "learning_curve.png")
@@ -93,13 +95,20 @@ def save_buffer(path: Path, state: dict) -> None:
 
 
 class RunLog:
-    """Metrics to ``metrics.csv`` and TensorBoard, one row per log call."""
+    """Metrics to ``metrics.csv``, one row per log call, and to TensorBoard where its extra is installed."""
 
     def __init__(self, run_dir: Path, resume_step: int | None = None):
-        from torch.utils.tensorboard import SummaryWriter
-
         self.csv_path = run_dir / "metrics.csv"
-        self.writer = SummaryWriter(str(run_dir / "tensorboard"))
+        self.writer = None
+        if installed("tensorboard"):
+            from torch.utils.tensorboard import SummaryWriter
+
+            self.writer = SummaryWriter(str(run_dir / "tensorboard"))
+        else:
+            print(
+                "note: no TensorBoard event files (metrics.csv has all): pip install 'optics-twin[tensorboard]'",
+                file=sys.stderr,
+            )
         if resume_step is not None and self.csv_path.exists():
             self._truncate(resume_step)
         else:
@@ -122,9 +131,12 @@ class RunLog:
     def log(self, step: int, kind: str, values: dict) -> None:
         with open(self.csv_path, "a", newline="") as f:
             csv.writer(f).writerow([step, kind] + [values.get(k, "") for k in METRIC_FIELDS[2:]])
+        if self.writer is None:
+            return
         for key, value in values.items():
             if isinstance(value, int | float) and np.isfinite(value):
                 self.writer.add_scalar(f"{kind}/{key}", value, step)
 
     def close(self) -> None:
-        self.writer.close()
+        if self.writer is not None:
+            self.writer.close()
