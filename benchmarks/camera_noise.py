@@ -1,7 +1,8 @@
 """Coverage against camera noise: the agent and the model-based aligner as Bluesky plans on the simulated
 beamline, reading the spot from a camera image whose noise is scaled from none to many times the default.
 
-    python benchmarks/camera_noise.py beamlines/system1.yaml --agent checkpoints/agents/system1-attention-42.pt \
+    python benchmarks/camera_noise.py beamlines/system1.yaml \
+        --agent checkpoints/agents/system1_paper_recipe_attention.pt \
         --out results/bluesky
 
 For each noise factor (0: a noiseless image; 1: the default camera, docs/beamline-use.md), the same

@@ -1,6 +1,6 @@
 """Where an agent's episodes stop improving: the error after every step, split into its centre and size parts.
 
-    python benchmarks/episode_profile.py checkpoints/agents/system2-attention-42-250k.pt --pairs 200 --steps 30
+    python benchmarks/episode_profile.py checkpoints/agents/system2_agent.pt --pairs 200 --steps 30
 
 Runs the agent's deterministic policy on seeded (initial, target) pairs for ``--steps`` steps without
 stopping at epsilon, and prints per step the median WMAE (mm), its centre part (mean |dcx|, |dcy|) and

@@ -1,7 +1,7 @@
 """Held-out figures of several training seeds of one recipe: each seed, their mean and spread, and the paper's.
 
-    python benchmarks/seed_spread.py checkpoints/agents/system1-attention-42-eps03-sigma05.pt \\
-        checkpoints/agents/system1-attention-0-eps03-sigma05.pt checkpoints/agents/system1-attention-1-eps03-sigma05.pt
+    python benchmarks/seed_spread.py runs/system1-attention-42/best.pt runs/system1-attention-0/best.pt \\
+        runs/system1-attention-1/best.pt
 
 Evaluates every checkpoint's deterministic policy on the same seeded (initial, target) pairs
 (``--pairs`` per ``--pair-seeds`` value, drawn on the checkpoints' own beamline, none of them the

@@ -2,7 +2,7 @@
 twin, and on two hybrids that take the spot centre from one and the semi-axes from the other.
 
     python benchmarks/transfer_swap.py --system system1 \
-        --agents 'calibrated twin=checkpoints/agents/system1-attention-42-transfer-calibrated.pt' \
+        --agents 'calibrated twin=checkpoints/agents/system1_agent_calibrated.pt' \
         --out results/transfer/system1
 
 An agent that aligns the twin but not the machine meets a machine that differs from the twin in how

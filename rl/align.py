@@ -3,7 +3,7 @@
     python -m rl.align --beamline beamlines/system1.yaml --method gradient --target 0.5,-0.3,0.12,0.10
     python -m rl.align --beamline beamlines/system1.yaml --backend surrogate \\
         --surrogate checkpoints/surrogates/system1_zemax.pt --model beamlines/system1.yaml --seed 3
-    python -m rl.align --method agent --agent checkpoints/agents/system1-attention-42.pt --seed 1
+    python -m rl.align --method agent --agent checkpoints/agents/system1_paper_recipe_attention.pt --seed 1
 
 The machine is ``--backend`` on ``--beamline`` (the twin, or a surrogate standing in for the real
 beamline); ``--model`` is the beamline file the model-based methods believe in (default the same one:

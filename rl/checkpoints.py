@@ -1,18 +1,28 @@
-"""Agent checkpoints: everything needed to evaluate a policy, or to resume its training run.
+"""Agent checkpoints: everything needed to evaluate a policy, or to resume its training run; and the
+manifest of the checkpoints the repository ships.
 
 A checkpoint (``torch.save`` of a dict) holds the agent (actor, critic, targets, normaliser and
 optimiser states), the training config, the beamline file's SHA-256 and path, the step and episode
 counters, the replay buffer's position, the RNG states and the best evaluation so far. The replay
 buffer's contents are saved beside it (``buffer.npz``) for resuming.
+
+    python -m rl.checkpoints list              # the shipped agents and surrogates, with their roles
+    python -m rl.checkpoints list --verify     # and check each file's SHA-256 and that it loads
+    python -m rl.checkpoints export runs/RUN/best.pt OUT.pt
+
+``checkpoints/manifest.yaml`` lists every checkpoint in the tree: its role, SHA-256, beamline file and
+physics hash, the command that made it, the commit and date, and its held-out figures with their seeds.
 """
 
 from __future__ import annotations
 
+import hashlib
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 from optics_twin.checkpoint_io import check_same_beamline, read_checkpoint, require_keys, save_checkpoint
-from optics_twin.errors import OpticsTwinError, error_exit
+from optics_twin.errors import CheckpointError, OpticsTwinError, error_exit
 from optics_twin.schema import BeamlineError
 from rl.agents import DDPG, DDPGConfig
 
@@ -83,15 +93,146 @@ def export_policy(source: str | Path, target: str | Path) -> dict:
     return save_checkpoint(target, slim)
 
 
+REPO = Path(__file__).resolve().parents[1]
+MANIFEST = REPO / "checkpoints" / "manifest.yaml"
+MANIFEST_FIELDS = ("name", "kind", "file", "role", "sha256", "beamline", "beamline_sha256", "command", "commit", "date")
+
+
+@dataclass(frozen=True)
+class Artefact:
+    """One shipped checkpoint as the manifest describes it; ``file`` and ``beamline`` are relative to the
+    repository root; ``held_out`` is what it scored on data or pairs it never saw, with the seeds."""
+
+    name: str
+    kind: str  # "agent" or "surrogate"
+    file: str
+    role: str
+    sha256: str
+    beamline: str
+    beamline_sha256: str
+    command: str
+    commit: str
+    date: str
+    held_out: dict
+
+    @property
+    def path(self) -> Path:
+        return REPO / self.file
+
+
+def read_manifest(path: str | Path = MANIFEST) -> list[Artefact]:
+    """The manifest's entries, each checked for its fields (a wrong one is a :class:`CheckpointError`)."""
+    import yaml
+
+    try:
+        raw = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as error:
+        raise CheckpointError(f"{path}: cannot read the manifest ({error})") from None
+    entries = raw.get("checkpoints") if isinstance(raw, dict) else None
+    if not isinstance(entries, list):
+        raise CheckpointError(f"{path}: expected a mapping with a list 'checkpoints'")
+    artefacts = []
+    for i, entry in enumerate(entries):
+        where = f"{path}: checkpoints[{i}]"
+        if not isinstance(entry, dict):
+            raise CheckpointError(f"{where}: expected a mapping")
+        for field in MANIFEST_FIELDS:
+            if not isinstance(entry.get(field), str) or not entry[field]:
+                raise CheckpointError(f"{where}: '{field}' must be a non-empty string")
+        if entry["kind"] not in ("agent", "surrogate"):
+            raise CheckpointError(f"{where}: 'kind' must be agent or surrogate, not {entry['kind']!r}")
+        if not isinstance(entry.get("held_out"), dict):
+            raise CheckpointError(f"{where}: 'held_out' must be a mapping (the figures and their seeds)")
+        artefacts.append(Artefact(**{f: entry[f] for f in MANIFEST_FIELDS}, held_out=entry["held_out"]))
+    names = [a.name for a in artefacts]
+    if len(set(names)) != len(names):
+        raise CheckpointError(f"{path}: a name is listed twice")
+    return artefacts
+
+
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of a file's bytes (the manifest's ``sha256``; ``sha256sum`` gives the same)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def verify(artefact: Artefact) -> None:
+    """Raise :class:`CheckpointError` unless the file is there with its recorded SHA-256, loads with its
+    own loader (content digest and fields checked) and was made for the recorded beamline file."""
+    from optics_twin.beamline import load as load_beamline
+
+    if not artefact.path.is_file():
+        raise CheckpointError(f"{artefact.file}: listed in the manifest but not in the tree")
+    actual = file_sha256(artefact.path)
+    if actual != artefact.sha256:
+        raise CheckpointError(f"{artefact.file}: SHA-256 {actual[:12]}, the manifest says {artefact.sha256[:12]}")
+    if artefact.kind == "agent":
+        saved = load(artefact.path)
+    else:
+        from optics_twin import surrogate
+
+        saved = surrogate.load(artefact.path).checkpoint
+    if saved["beamline_sha256"] != artefact.beamline_sha256:
+        raise CheckpointError(
+            f"{artefact.file}: made for beamline hash {saved['beamline_sha256'][:12]}, not the manifest's"
+        )
+    beamline = load_beamline(REPO / artefact.beamline)
+    if not beamline.matches(artefact.beamline_sha256):
+        raise CheckpointError(f"{artefact.file}: {artefact.beamline}'s physics changed since it was made")
+
+
+def _held_out_summary(held_out: dict) -> str:
+    if "coverage" in held_out:  # an agent: coverage per epsilon within max_steps
+        cover = held_out["coverage"]
+        return "cov " + " / ".join(f"{cover[e]:.3f}" for e in sorted(cover)) + f" at eps {'/'.join(sorted(cover))}"
+    if "wmae_mean_mm" in held_out:
+        return f"WMAE {held_out['wmae_mean_mm']:.4f} mm"
+    return ""
+
+
+def print_manifest(artefacts: list[Artefact], verified: bool) -> None:
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    table = Table(title="checkpoints/manifest.yaml" + (" (every file verified)" if verified else ""))
+    for column in ("name", "role", "beamline", "held out", "made", "MB"):
+        table.add_column(column)
+    for a in artefacts:
+        size = a.path.stat().st_size / 1e6 if a.path.is_file() else float("nan")
+        made = f"{a.date} {a.commit}"
+        table.add_row(
+            *(escape(x) for x in (a.name, a.role, a.beamline, _held_out_summary(a.held_out), made)), f"{size:.1f}"
+        )
+    Console(width=160).print(table)
+    print(
+        "each entry's command, SHA-256 and full figures: checkpoints/manifest.yaml; an older checkpoint: "
+        "checkpoints/README.md"
+    )
+
+
 def main(argv=None) -> int:
     import argparse
 
-    parser = argparse.ArgumentParser(prog="python -m rl.checkpoints", description="Export a policy-only checkpoint.")
-    parser.add_argument("command", choices=["export"])
-    parser.add_argument("source")
-    parser.add_argument("target")
+    parser = argparse.ArgumentParser(prog="python -m rl.checkpoints", description="The shipped checkpoints; export.")
+    commands = parser.add_subparsers(dest="command", required=True)
+    listing = commands.add_parser("list", help="print the manifest of shipped checkpoints as a table")
+    listing.add_argument("--verify", action="store_true", help="also check every file's SHA-256 and that it loads")
+    export = commands.add_parser("export", help="write a policy-only copy of a run's checkpoint")
+    export.add_argument("source")
+    export.add_argument("target")
     args = parser.parse_args(argv)
     try:
+        if args.command == "list":
+            artefacts = read_manifest()
+            if args.verify:
+                for artefact in artefacts:
+                    verify(artefact)
+            print_manifest(artefacts, args.verify)
+            return 0
         export_policy(args.source, args.target)
     except OpticsTwinError as error:
         return error_exit(error)

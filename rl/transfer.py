@@ -1,7 +1,8 @@
 """Sim-to-real, measured so that nothing can leak: agents trained on twins, judged on a machine they never saw.
 
     python -m rl.transfer prepare --system system1          # split, machine stand-in, calibrated twin
-    python -m rl.transfer matrix --system system1 --agents nominal=checkpoints/agents/system1-attention-42.pt \\
+    python -m rl.transfer matrix --system system1 \\
+        --agents nominal=checkpoints/agents/system1_paper_recipe_attention.pt \\
         calibrated=runs/transfer-system1-calibrated/best.pt
     python -m rl.transfer matrix --system system1 --quick     # small, for CI
     python -m rl.transfer spread --system system1 --spec beamlines/randomization_narrow.yaml

@@ -77,7 +77,7 @@ def test_a_chief_ray_lost_before_the_element_is_a_named_error(tmp_path):
 
 
 def test_existing_files_keep_their_physics_hash():
-    _, saved = load_agent(REPO / "checkpoints" / "agents" / "system1-attention-42.pt")
+    _, saved = load_agent(REPO / "checkpoints" / "agents" / "system1_paper_recipe_attention.pt")
     assert load(REPO / "beamlines" / "system1.yaml").matches(saved["beamline_sha256"])
 
 

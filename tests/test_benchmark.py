@@ -94,7 +94,7 @@ def test_agent_rows_say_when_the_agent_learnt_on_another_environment():
     from rl.benchmark import agent_curves
     from rl.evaluate import evaluation_pairs
 
-    checkpoint = REPO / "checkpoints" / "agents" / "system1-attention-42.pt"  # trained on the tracer
+    checkpoint = REPO / "checkpoints" / "agents" / "system1_paper_recipe_attention.pt"  # trained on the tracer
     surrogate = REPO / "checkpoints" / "surrogates" / "system1_twin.pt"
     task = AlignmentTask(make_backend("surrogate", SYSTEM1, surrogate=surrogate))
     pairs = evaluation_pairs(task, 3, seed=0)

@@ -14,7 +14,7 @@ from rl.plans import align
 from tests.conftest import REPO
 
 SYSTEM1 = REPO / "beamlines" / "system1.yaml"
-AGENT = REPO / "checkpoints" / "agents" / "system1-attention-42.pt"
+AGENT = REPO / "checkpoints" / "agents" / "system1_paper_recipe_attention.pt"
 
 
 def gaussian_image(grid, cx, cy, sx, sy, total=2e6, background=100.0, noise=0.0, rng=None):

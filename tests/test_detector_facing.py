@@ -48,7 +48,7 @@ def test_a_beam_off_the_sensor_area_is_still_missed_not_from_behind(tmp_path):
 
 def test_unset_facing_keeps_the_physics_hash_of_existing_agents_and_a_set_one_changes_it(tmp_path):
     nominal = load(SYSTEM1)
-    _, saved = load_agent(REPO / "checkpoints" / "agents" / "system1-attention-42.pt")
+    _, saved = load_agent(REPO / "checkpoints" / "agents" / "system1_paper_recipe_attention.pt")
     assert nominal.matches(saved["beamline_sha256"])
     facing = with_facing(tmp_path, SYSTEM1, "+z")
     assert facing.sha256 != nominal.sha256

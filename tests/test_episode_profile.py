@@ -8,7 +8,7 @@ from rl.checkpoints import load_agent
 from rl.env import AlignmentTask, wmae
 from tests.conftest import REPO
 
-AGENT = REPO / "checkpoints" / "agents" / "system1-attention-42.pt"
+AGENT = REPO / "checkpoints" / "agents" / "system1_paper_recipe_attention.pt"
 
 
 def test_the_parts_sum_to_the_wmae_and_weigh_the_sizes_by_beta():

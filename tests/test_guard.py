@@ -157,7 +157,7 @@ def test_align_cli_guards_an_agent(capsys, monkeypatch):
     from rl.align import main
 
     monkeypatch.chdir(REPO)
-    args = ["--method", "agent", "--agent", "checkpoints/agents/system1-attention-42.pt", "--seed", "1"]
+    args = ["--method", "agent", "--agent", "checkpoints/agents/system1_paper_recipe_attention.pt", "--seed", "1"]
     code = main([*args, "--max-steps", "3", "--guard", "--json"])
     report = json.loads(capsys.readouterr().out)
     assert code in (0, 1) and report["method"] == "agent attention + sensor guard" and not report["beam_lost"]
@@ -172,7 +172,7 @@ def test_align_runs_a_twin_trained_agent_on_another_machine_only_when_asked(caps
     from rl.align import main
 
     monkeypatch.chdir(REPO)
-    args = ["--method", "agent", "--agent", "checkpoints/agents/system1-attention-42-transfer-calibrated-readout.pt"]
+    args = ["--method", "agent", "--agent", "checkpoints/agents/system1_agent_calibrated.pt"]
     assert main([*args, "--max-steps", "2"]) == 2  # trained on the calibrated twin, not on system1.yaml
     assert "the agent was made with" in capsys.readouterr().err
     assert main([*args, "--max-steps", "2", "--allow-other-beamline", "--guard"]) in (0, 1)

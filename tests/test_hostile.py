@@ -23,7 +23,7 @@ from rl.env import BeamlineAlign
 from tests.conftest import REPO, tiny_train_config
 
 SYSTEM1 = str(REPO / "beamlines" / "system1.yaml")
-AGENT = REPO / "checkpoints" / "agents" / "system1-attention-42.pt"
+AGENT = REPO / "checkpoints" / "agents" / "system1_paper_recipe_attention.pt"
 SURROGATE = REPO / "checkpoints" / "surrogates" / "system1_zemax.pt"
 
 

@@ -14,7 +14,7 @@ AGENTS = REPO / "checkpoints" / "agents"
 def test_each_checkpoint_scores_as_rl_evaluate_scores_it(capsys, tmp_path):
     from benchmarks.seed_spread import evaluate
 
-    paths = [str(AGENTS / "system1-attention-42.pt"), str(AGENTS / "system1-attention-0.pt")]
+    paths = [str(AGENTS / "system1_paper_recipe_attention.pt"), str(AGENTS / "system1_agent.pt")]
     rows, system = evaluate(paths, [3], pairs=12, max_steps=4)
     assert system == "system1" and len(rows) == 2
     for row, path in zip(rows, paths, strict=True):
@@ -32,7 +32,7 @@ def test_spread_is_the_mean_and_sample_std():
 
 
 def test_the_table_and_a_mixed_set_of_beamlines(capsys):
-    system1 = str(AGENTS / "system1-attention-42.pt")
+    system1 = str(AGENTS / "system1_paper_recipe_attention.pt")
     assert main([system1, system1, "--pairs", "4", "--pair-seeds", "0", "--max-steps", "10"]) == 0
     out = capsys.readouterr().out
     assert "mean ± sample std, 2 checkpoints" in out and "paper, Table 1 (OURS)" in out
@@ -47,7 +47,7 @@ def test_the_guard_vets_every_policy_move(capsys, tmp_path):
 
     from benchmarks.seed_spread import evaluate
 
-    path = str(AGENTS / "system1-attention-42.pt")
+    path = str(AGENTS / "system1_paper_recipe_attention.pt")
     beamline = yaml.safe_load((REPO / "beamlines" / "system1.yaml").read_text())
     beamline["detector"].update(width=0.5, height=0.5)  # a guard that believes the sensor is 0.5 mm wide
     narrow = tmp_path / "narrow_camera.yaml"

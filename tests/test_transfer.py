@@ -82,7 +82,7 @@ def test_the_machine_camera_sees_no_spot_off_its_sensor():
 def test_the_matrix_runs_on_quick_settings_and_writes_its_table(tmp_path, monkeypatch):
     monkeypatch.chdir(REPO)
     out = tmp_path / "matrix"
-    agent = "checkpoints/agents/system1-attention-42.pt"
+    agent = "checkpoints/agents/system1_paper_recipe_attention.pt"
     code = main(
         [
             "matrix",
@@ -164,7 +164,7 @@ def test_the_machine_twin_is_fitted_on_the_machine_part_only_and_judges_the_matr
     twin = load(target)
     assert twin.dof_names == load(REPO / "beamlines" / "system1.yaml").dof_names
     out = tmp_path / "matrix"
-    agent = "checkpoints/agents/system1-attention-42.pt"
+    agent = "checkpoints/agents/system1_paper_recipe_attention.pt"
     args = ["matrix", "--quick", "--max-k", "3", "--machine", "twin", "--agents", f"a={agent}", "--out", str(out)]
     assert main(args) == 0
     assert "machine stand-in (twin)" in (out / "matrix.md").read_text()
