@@ -4,11 +4,16 @@
 maps DOF offsets (mm, degrees) to the detector spot ``[cx, cy, a, b]`` (mm) and a beam-arrived mask.
 """
 
+from importlib.metadata import PackageNotFoundError, version
+
 from optics_twin.beamline import Beamline, Dof, Scene, Spot, load
 from optics_twin.schema import BeamlineError
 
 __all__ = ["Beamline", "BeamlineError", "Dof", "Scene", "Spot", "load"]
-__version__ = "0.1.0"
+try:
+    __version__ = version("optics-twin")  # one source: the git tag, through setuptools-scm at install
+except PackageNotFoundError:  # imported from a source tree that was never installed
+    __version__ = "0+unknown"
 
 
 def _register_environments() -> None:
