@@ -34,6 +34,7 @@ import yaml
 
 import optics_twin
 from optics_twin.errors import OpticsTwinError, error_exit
+from optics_twin.extras import require
 from optics_twin.schema import parse_beamline
 
 BEAMLINE = Path(__file__).resolve().parents[1] / "beamlines" / "kb_blop.yaml"
@@ -300,6 +301,8 @@ def main(argv=None) -> int:
     if args.quick:
         args.starts, args.budget, args.blop_starts = 3, 8, 2
     try:
+        if "blop" in args.methods and args.blop_starts:
+            require("bluesky", "benchmarks.kb_focus's blop agent (or --methods model nelder-mead)")
         machine = XrtMachine(args.rays) if args.machine == "xrt" else TwinMachine(args.rays)
     except OpticsTwinError as error:
         return error_exit(error)

@@ -70,6 +70,24 @@ def load_agent(path: str | Path, device="cpu") -> tuple[DDPG, dict]:
     return agent, saved
 
 
+def saved_path(path: str | None, checkpoint: str | Path, what: str) -> str | None:
+    """A file a checkpoint names (its beamline, its surrogate), as a path that exists from here.
+
+    Runs record these relative to the folder training ran in (the repository root). Where that does not
+    resolve from the working directory, a checkpoint inside a repository's ``checkpoints/`` folder reads it
+    relative to that repository; otherwise the error says which option gives it."""
+    if path is None or Path(path).is_file() or Path(path).is_absolute():
+        return path
+    for parent in Path(checkpoint).resolve().parents:
+        if parent.name == "checkpoints" and (parent.parent / path).is_file():
+            return str(parent.parent / path)
+    option = "--beamline" if what == "beamline" else "--surrogate"
+    raise CheckpointError(
+        f"{checkpoint}: its {what} {path} is not there from {Path.cwd()} (run from the repository it was trained in, "
+        f"or pass {option})"
+    )
+
+
 def check_agent_beamline(beamline, saved: dict, checkpoint: str | Path, allow_other: bool = False) -> None:
     """Raise unless the agent ``saved`` was trained on ``beamline``; with ``allow_other`` (a twin-trained
     agent on a machine, the sim-to-real case), only the DOFs must match, and a warning says so."""

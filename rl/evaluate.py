@@ -83,7 +83,7 @@ def build_parser() -> cli.Parser:
     parser.add_argument(
         "--out",
         type=cli.output_file,
-        help="per-episode CSV (default: next to the checkpoint, named by backend, epsilon, max-steps and seed)",
+        help="per-episode CSV (default: next to the checkpoint, in runs/evaluate/ for a shipped one)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
@@ -98,8 +98,19 @@ def build_parser() -> cli.Parser:
     return parser
 
 
+def default_episodes_file(checkpoint: Path, suffix: str) -> Path:
+    """Next to a run's checkpoint; for a shipped one (under the repository's checkpoints/), in runs/evaluate/,
+    so that evaluating it leaves the committed folder as it was."""
+    shipped = Path(__file__).resolve().parents[1] / "checkpoints"
+    if checkpoint.resolve().is_relative_to(shipped):
+        folder = Path("runs/evaluate")
+        folder.mkdir(parents=True, exist_ok=True)
+        return folder / checkpoint.with_suffix(suffix).name
+    return checkpoint.with_suffix(suffix)
+
+
 def main(argv: list[str] | None = None) -> int:
-    from rl.checkpoints import check_agent_beamline, load_agent
+    from rl.checkpoints import check_agent_beamline, load_agent, saved_path
 
     args = build_parser().parse_args(argv)
     try:
@@ -107,7 +118,10 @@ def main(argv: list[str] | None = None) -> int:
         config = saved["config"]
         backend_name = args.backend or config["backend"]
         surrogate = args.surrogate or (config.get("surrogate") if backend_name == config["backend"] else None)
-        backend = make_backend(backend_name, args.beamline or config["beamline"], surrogate)
+        if not args.surrogate:
+            surrogate = saved_path(surrogate, args.checkpoint, "surrogate")
+        beamline = args.beamline or saved_path(config["beamline"], args.checkpoint, "beamline")
+        backend = make_backend(backend_name, beamline, surrogate)
         check_agent_beamline(backend.beamline, saved, args.checkpoint, args.allow_other_beamline)
         task = AlignmentTask(backend, epsilon=args.epsilon, max_steps=args.max_steps, tolerance=args.tolerance)
         with torch.no_grad():
@@ -127,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
         return error_exit(error)
     label = environment_label(backend_name, surrogate)
     default = f".eval_{label}_eps{args.epsilon:g}_k{args.max_steps}_n{args.episodes}_seed{args.seed}.csv"
-    out = Path(args.out) if args.out else Path(args.checkpoint).with_suffix(default)
+    out = Path(args.out) if args.out else default_episodes_file(Path(args.checkpoint), default)
     write_episodes(out, result)
     summary = {
         **result.summary(),

@@ -25,7 +25,7 @@ from optics_twin.beamline import load
 from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.schema import BeamlineError
 from rl.aligners import make_aligner
-from rl.checkpoints import load_agent
+from rl.checkpoints import load_agent, saved_path
 from rl.env import AlignmentTask, wmae
 from rl.evaluate import evaluation_pairs
 from viz.rerun_log import close_recording, log_beamline, log_detector, log_rays, open_recording
@@ -48,7 +48,7 @@ def record_episode(
     if beamline_path is None:
         if checkpoint is None:
             raise BeamlineError("give --beamline (or an agent CHECKPOINT, whose beamline is used)")
-        beamline_path = load_agent(checkpoint)[1]["config"]["beamline"]
+        beamline_path = saved_path(load_agent(checkpoint)[1]["config"]["beamline"], checkpoint, "beamline")
     beamline = load(beamline_path)
     aligner = make_aligner(method, beamline, checkpoint)
     task = AlignmentTask(RaytraceBackend(beamline), epsilon=epsilon, max_steps=max_steps)
