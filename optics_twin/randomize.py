@@ -31,7 +31,6 @@ from pathlib import Path
 
 import numpy as np
 import torch
-import yaml
 
 from optics_twin.beamline import Beamline
 from optics_twin.calibrate.errors import wmae
@@ -56,11 +55,9 @@ class RandomizationSpec:
 
     @classmethod
     def read(cls, path: str | Path) -> RandomizationSpec:
-        path = Path(path)
-        try:
-            raw = yaml.safe_load(path.read_text())
-        except (OSError, yaml.YAMLError) as error:
-            raise BeamlineError(f"{path}: cannot read the randomisation spec ({error})") from None
+        from optics_twin.schema import read_yaml
+
+        raw, _ = read_yaml(path, "randomisation spec")
         return cls.parse(raw, str(path))
 
     @classmethod

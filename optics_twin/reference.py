@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from optics_twin.beamline import Beamline
+from optics_twin.npz import load_arrays
 from optics_twin.schema import BeamlineError
 
 CONVENTIONS = ("offsets", "absolute")
@@ -41,11 +42,10 @@ def load_dataset(path: str | Path, beamline: Beamline, convention: str = "offset
     """Read a dataset and return ``(dofs (n, D) offsets from nominal, states (n, 4) mm, valid (n,))``."""
     if convention not in CONVENTIONS:
         raise BeamlineError(f"{path}: unknown params convention {convention!r}; expected one of {CONVENTIONS}")
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            params, states = np.asarray(data["params"], float), np.asarray(data["state"], float)
-    except (OSError, KeyError, ValueError) as error:
-        raise BeamlineError(f"{path}: not a dataset with 'params' and 'state' arrays ({error})") from None
+    arrays = load_arrays(path, ("params", "state"))  # headers checked before anything is loaded
+    params, states = np.asarray(arrays["params"], float), np.asarray(arrays["state"], float)
+    if not (np.isfinite(params).all() and np.isfinite(states).all()):
+        raise BeamlineError(f"{path}: params or state holds NaN or inf")
     n_dofs = len(beamline.dofs)
     if params.ndim != 2 or params.shape[1] != n_dofs or states.shape != (params.shape[0], 4):
         raise BeamlineError(

@@ -40,6 +40,7 @@ from optics_twin.surfaces import SURFACE_TYPES
 
 MAX_FILE_BYTES = 1_000_000
 MAX_NESTING = 20
+MAX_NODES = 1_000_000  # values in a file once its YAML aliases are expanded (a 1 MB file of real fields has far fewer)
 
 __all__ = [  # the file format's names, wherever they are defined
     "DOF_NAMES",
@@ -280,37 +281,52 @@ def _unique_mapping(loader, node, deep=False):
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
 
 
-def _depth(value, level=0) -> int:
-    if level > MAX_NESTING:
-        return level
-    if isinstance(value, dict):
-        return max([_depth(v, level + 1) for v in value.values()], default=level + 1)
-    if isinstance(value, list):
-        return max([_depth(v, level + 1) for v in value], default=level + 1)
-    return level
+def _shape(value, memo: dict, active: set) -> tuple[int, int]:
+    """(nodes, depth) of ``value`` as a traversal would see it, with YAML aliases expanded, in time linear in
+    the *unexpanded* document: a shared node (an alias) is measured once. A self-referencing one raises."""
+    key = id(value)
+    if key in memo:
+        return memo[key]
+    if not isinstance(value, dict | list):
+        return 1, 0
+    if key in active:
+        raise ValueError("a node that contains itself (a recursive alias)")
+    active.add(key)
+    children = value.values() if isinstance(value, dict) else value
+    nodes, depth = 1, 0
+    for child in children:
+        n, d = _shape(child, memo, active)
+        nodes, depth = nodes + n, max(depth, d + 1)
+        if nodes > MAX_NODES or depth > MAX_NESTING:
+            break  # already too big: the caller refuses it
+    active.discard(key)
+    memo[key] = (nodes, depth)
+    return nodes, depth
 
 
-def read_beamline(path: str | Path) -> tuple[BeamlineSpec, bytes]:
-    """Read and validate a beamline file; return the spec and the file's bytes (for hashing).
+def read_yaml(path: str | Path, what: str = "beamline file") -> tuple[object, bytes]:
+    """Read a YAML file the project takes from a user, bounded: the data and the file's bytes.
 
     Only a regular file of at most ``MAX_FILE_BYTES`` is read (a FIFO or a device must not hang the
-    program), with a safe loader that also refuses duplicate keys and deep nesting.
+    program), with a safe loader that refuses duplicate keys; a document nested more than ``MAX_NESTING``
+    deep, or of more than ``MAX_NODES`` values once its aliases are expanded (an alias bomb), or one that
+    contains itself, is refused before anything traverses it. Errors name the file (:class:`BeamlineError`).
     """
     path = Path(path)
     try:
         if not path.exists():
             raise BeamlineError(f"{path}: cannot read the file (no such file)")
         if not path.is_file():
-            raise BeamlineError(f"{path}: not a regular file (a beamline must be a YAML file)")
+            raise BeamlineError(f"{path}: not a regular file (a {what} must be a YAML file)")
         size = path.stat().st_size
         if size > MAX_FILE_BYTES:
-            raise BeamlineError(f"{path}: {size} bytes is too large for a beamline file (at most {MAX_FILE_BYTES})")
+            raise BeamlineError(f"{path}: {size} bytes is too large for a {what} (at most {MAX_FILE_BYTES})")
         with open(path, "rb") as handle:
             data = handle.read(MAX_FILE_BYTES + 1)
     except OSError as error:
         raise BeamlineError(f"{path}: cannot read the file ({error.strerror})") from None
     if len(data) > MAX_FILE_BYTES:
-        raise BeamlineError(f"{path}: too large for a beamline file (at most {MAX_FILE_BYTES} bytes)")
+        raise BeamlineError(f"{path}: too large for a {what} (at most {MAX_FILE_BYTES} bytes)")
     try:
         raw = yaml.load(data, Loader=_UniqueKeyLoader)  # noqa: S506 (a safe loader, with duplicate keys refused)
     except yaml.YAMLError as error:
@@ -318,7 +334,21 @@ def read_beamline(path: str | Path) -> tuple[BeamlineSpec, bytes]:
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         raise BeamlineError(f"{path}: not valid YAML{at}: {getattr(error, 'problem', error)}") from None
     except RecursionError:
-        raise BeamlineError(f"{path}: nested too deeply to be a beamline file") from None
-    if _depth(raw) > MAX_NESTING:
-        raise BeamlineError(f"{path}: nested more than {MAX_NESTING} levels deep: not a beamline file")
+        raise BeamlineError(f"{path}: nested too deeply to be a {what}") from None
+    try:
+        nodes, depth = _shape(raw, {}, set())
+    except ValueError as error:
+        raise BeamlineError(f"{path}: {error}: not a {what}") from None
+    if depth > MAX_NESTING:
+        raise BeamlineError(f"{path}: nested more than {MAX_NESTING} levels deep: not a {what}")
+    if nodes > MAX_NODES:
+        raise BeamlineError(
+            f"{path}: more than {MAX_NODES} values once its aliases are expanded: not a {what} (a YAML alias bomb?)"
+        )
+    return raw, data
+
+
+def read_beamline(path: str | Path) -> tuple[BeamlineSpec, bytes]:
+    """Read and validate a beamline file (bounded, :func:`read_yaml`); return the spec and the file's bytes."""
+    raw, data = read_yaml(path)
     return parse_beamline(raw, str(path)), data

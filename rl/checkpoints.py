@@ -140,12 +140,12 @@ class Artefact:
 
 def read_manifest(path: str | Path = MANIFEST) -> list[Artefact]:
     """The manifest's entries, each checked for its fields (a wrong one is a :class:`CheckpointError`)."""
-    import yaml
+    from optics_twin.schema import read_yaml
 
     try:
-        raw = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as error:
-        raise CheckpointError(f"{path}: cannot read the manifest ({error})") from None
+        raw, _ = read_yaml(path, "manifest")
+    except BeamlineError as error:
+        raise CheckpointError(str(error)) from None
     entries = raw.get("checkpoints") if isinstance(raw, dict) else None
     if not isinstance(entries, list):
         raise CheckpointError(f"{path}: expected a mapping with a list 'checkpoints'")

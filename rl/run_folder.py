@@ -63,7 +63,18 @@ def holds_a_run(run_dir: Path) -> bool:
 
 
 def prepare(run_dir: Path, config: dict, resume: bool, overwrite: bool, saved: dict | None = None) -> None:
-    """Check the folder for a new or resumed run, then write ``config.json`` (atomically, last)."""
+    """Check the folder for a new or resumed run (:func:`check`), then write ``config.json`` (atomically, last)."""
+    check(run_dir, config, resume, overwrite, saved)
+    if not resume and holds_a_run(run_dir):
+        for name in RUN_FILES:
+            (run_dir / name).unlink(missing_ok=True)
+        shutil.rmtree(run_dir / "tensorboard", ignore_errors=True)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    atomic_write(run_dir / "config.json", lambda tmp: Path(tmp).write_text(json.dumps(config, indent=2)))
+
+
+def check(run_dir: Path, config: dict, resume: bool, overwrite: bool, saved: dict | None = None) -> None:
+    """Raise unless a new run may start in ``run_dir`` (or the run there may resume); writes nothing."""
     if resume:
         conflicts = {k: (saved.get(k), config.get(k)) for k in IDENTITY if saved.get(k) != config.get(k)}
         if conflicts:
@@ -71,17 +82,11 @@ def prepare(run_dir: Path, config: dict, resume: bool, overwrite: bool, saved: d
             raise BeamlineError(f"--resume {run_dir}: cannot change {text}; start a new run instead")
         if not (run_dir / "last.pt").is_file() or not (run_dir / "buffer.npz").is_file():
             raise BeamlineError(f"--resume {run_dir}: no checkpoint to resume from yet (last.pt and buffer.npz)")
-    elif holds_a_run(run_dir):
-        if not overwrite:
-            raise BeamlineError(
-                f"{run_dir} already holds a training run: continue it with --resume {run_dir}, or start afresh "
-                "there with --overwrite (which deletes it), or choose another --run-dir"
-            )
-        for name in RUN_FILES:
-            (run_dir / name).unlink(missing_ok=True)
-        shutil.rmtree(run_dir / "tensorboard", ignore_errors=True)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    atomic_write(run_dir / "config.json", lambda tmp: Path(tmp).write_text(json.dumps(config, indent=2)))
+    elif holds_a_run(run_dir) and not overwrite:
+        raise BeamlineError(
+            f"{run_dir} already holds a training run: continue it with --resume {run_dir}, or start afresh "
+            "there with --overwrite (which deletes it), or choose another --run-dir"
+        )
 
 
 def save_buffer(path: Path, state: dict) -> None:

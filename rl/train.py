@@ -35,7 +35,7 @@ from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.beamline import Beamline
 from optics_twin.checkpoint_io import check_same_beamline
-from optics_twin.errors import OpticsTwinError, error_exit
+from optics_twin.errors import CheckpointError, OpticsTwinError, error_exit
 from optics_twin.schema import BeamlineError
 from rl import checkpoints, run_folder
 from rl.agents import ACTORS, DDPG, DDPGConfig, HindsightBuffer
@@ -90,7 +90,7 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
     saved_config = json.loads((run_dir / "config.json").read_text()) if resume else None
     # exploration may carry the spot past the sensor's edge; checked before anything is written
     camera = wider_camera(config) if config.camera_scale != 1.0 else None
-    run_folder.prepare(run_dir, asdict(config), resume, overwrite, saved_config)  # checks first, then writes
+    run_folder.check(run_dir, asdict(config), resume, overwrite, saved_config)  # nothing written until resumed
     torch.manual_seed(config.seed)
     rng = np.random.default_rng(config.seed)
 
@@ -123,8 +123,14 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
         check_same_beamline(beamline, saved, "run to resume")
         if saved.get("policy_only"):
             raise BeamlineError(f"{run_dir / 'last.pt'}: a policy-only export cannot resume training")
-        agent.load_state_dict(saved["agent"])
-        buffer.load_state_dict(dict(np.load(run_dir / "buffer.npz")))
+        try:
+            agent.load_state_dict(saved["agent"])
+            buffer.load_state_dict(dict(np.load(run_dir / "buffer.npz", allow_pickle=False)))
+        except (RuntimeError, ValueError, KeyError) as error:
+            raise CheckpointError(
+                f"--resume {run_dir}: its checkpoint does not fit these options (network or buffer shape; "
+                f"{str(error).splitlines()[0][:160]}); resume with the run's own options"
+            ) from None
         step, episodes, best = saved["step"], saved["episodes"], tuple(saved["best"])
         updates = saved.get("updates", 0)
         rng.bit_generator.state = saved["rng"]
@@ -136,6 +142,7 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
                 file=sys.stderr,
             )
             return run_dir
+    run_folder.prepare(run_dir, asdict(config), resume, overwrite, saved_config)  # everything checked: now write
     log = run_folder.RunLog(run_dir, resume_step=step if resume else None)
 
     start_norm = np.zeros((config.num_envs, n_dofs), np.float32)  # where each episode's motors started

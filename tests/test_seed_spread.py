@@ -38,7 +38,7 @@ def test_the_table_and_a_mixed_set_of_beamlines(capsys):
     assert "mean ± sample std, 2 checkpoints" in out and "paper, Table 1 (OURS)" in out
     assert main([system1, "--pairs", "4", "--pair-seeds", "0", "--max-steps", "10"]) == 0
     assert "mean ± sample std" not in capsys.readouterr().out
-    assert main([system1, str(AGENTS / "system2-attention-42.pt"), "--pairs", "4"]) == 2
+    assert main([system1, str(AGENTS / "system2_agent.pt"), "--pairs", "4"]) == 2
     assert "different beamlines" in capsys.readouterr().err
 
 

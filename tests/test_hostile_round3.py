@@ -1,0 +1,83 @@
+"""Hostile inputs, round three: bombs refused before any traversal or allocation, resumes that fail write nothing."""
+
+import io
+import zipfile
+
+import numpy as np
+import pytest
+
+import optics_twin
+from optics_twin.errors import DataError, OpticsTwinError
+from optics_twin.npz import load_arrays
+from optics_twin.randomize import RandomizationSpec
+from optics_twin.reference import load_dataset
+from tests.conftest import REPO, tiny_train_config
+
+LAUGHS = "a: &a [" + ", ".join(['"lol"'] * 9) + "]\n" + "".join(
+    f"{b}: &{b} [" + ", ".join([f"*{a}"] * 9) + "]\n" for a, b in zip("abcdefgh", "bcdefghi", strict=True)
+)
+
+
+@pytest.mark.parametrize("reader", ["beamline", "randomisation spec", "gymnasium"])
+def test_an_alias_bomb_is_refused_before_it_is_expanded(tmp_path, reader):
+    path = tmp_path / "bomb.yaml"
+    path.write_text(LAUGHS)  # 9**9 = 387 million strings once expanded, from 0.6 kB
+    with pytest.raises(OpticsTwinError, match="alias"):
+        if reader == "beamline":
+            optics_twin.load(path)
+        elif reader == "randomisation spec":
+            RandomizationSpec.read(path)
+        else:
+            import gymnasium
+
+            gymnasium.make("optics_twin/BeamlineAlign-v0", beamline=str(path))
+
+
+def test_a_recursive_alias_is_refused(tmp_path):
+    path = tmp_path / "loop.yaml"
+    path.write_text("name: &x [1, *x]\n")
+    with pytest.raises(OpticsTwinError, match="contains itself"):
+        optics_twin.load(path)
+
+
+def _npz_claiming(path, shape, dtype="<f8"):
+    header = io.BytesIO()
+    np.lib.format.write_array_header_2_0(header, {"descr": dtype, "fortran_order": False, "shape": shape})
+    with zipfile.ZipFile(path, "w") as archive:
+        for name in ("params", "state"):
+            archive.writestr(f"{name}.npy", header.getvalue() + b"\0" * 64)
+
+
+def test_an_npz_that_claims_terabytes_is_refused_from_its_header(tmp_path):
+    path = tmp_path / "huge.npz"
+    _npz_claiming(path, (10**9, 1200))
+    assert path.stat().st_size < 2000
+    with pytest.raises(DataError, match="claim"):
+        load_arrays(path, ("params", "state"))
+    with pytest.raises(OpticsTwinError, match="claim"):
+        load_dataset(path, optics_twin.load(REPO / "beamlines" / "system1.yaml"))
+    _npz_claiming(path, (4, 4), dtype="|O")
+    with pytest.raises(DataError, match="plain numbers"):
+        load_arrays(path, ("params", "state"))
+
+
+def test_a_dataset_with_nan_is_refused(tmp_path):
+    path = tmp_path / "nan.npz"
+    params, state = np.zeros((20, 12)), np.full((20, 4), 0.1)
+    params[3, 2] = np.nan
+    np.savez(path, params=params, state=state)
+    with pytest.raises(OpticsTwinError, match="NaN"):
+        load_dataset(path, optics_twin.load(REPO / "beamlines" / "system1.yaml"))
+
+
+@pytest.mark.slow
+def test_a_resume_that_cannot_fit_writes_nothing_and_the_run_still_resumes(tmp_path, capsys):
+    from rl.train import main, train
+
+    run = tmp_path / "run"
+    train(tiny_train_config(run))
+    files = {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()}
+    assert main(["--resume", str(run), "--hidden", "16", "--total-steps", "640"]) == 2
+    assert "does not fit these options" in capsys.readouterr().err
+    assert {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()} == files  # nothing rewritten
+    assert main(["--resume", str(run), "--total-steps", "480"]) == 0
