@@ -73,10 +73,11 @@ def spot_report(
 
 def _print_table(report: dict) -> None:
     from rich.console import Console
+    from rich.markup import escape  # names and paths are the user's text, never markup
     from rich.table import Table
 
     console = Console()
-    title = f"{report['beamline']}  ({report['file']})"
+    title = escape(f"{report['beamline']}  ({report['file']})")
     if report["settings"]:
         title += "  " + " ".join(f"{k}={v:+g}" for k, v in report["settings"].items())
     table = Table(title=title, show_header=True)
@@ -97,7 +98,7 @@ def _print_table(report: dict) -> None:
     for name, count in report["lost"].items():
         if count:
             why = ", ".join(f"{n} {reason}" for reason, n in report.get("lost_why", {}).get(name, {}).items())
-            table.add_row(f"lost at {name}", f"{count} ({why})" if why else str(count), "rays")
+            table.add_row(escape(f"lost at {name}"), escape(f"{count} ({why})" if why else str(count)), "rays")
     sensor = report["sensor"]
     if sensor["lit_side"] and not sensor["facing"]:
         table.add_row("light arrives", f"on the sensor's {sensor['lit_side']} side", "")

@@ -81,3 +81,13 @@ def test_a_resume_that_cannot_fit_writes_nothing_and_the_run_still_resumes(tmp_p
     assert "does not fit these options" in capsys.readouterr().err
     assert {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()} == files  # nothing rewritten
     assert main(["--resume", str(run), "--total-steps", "480"]) == 0
+
+
+def test_names_are_printed_as_text_not_markup(tmp_path, capsys):
+    from optics_twin.trace import main
+
+    text = (REPO / "beamlines" / "system1.yaml").read_text().replace("name: system1", 'name: "[/bold]system1"', 1)
+    path = tmp_path / "markup.yaml"
+    path.write_text(text)
+    assert main([str(path)]) == 0
+    assert "[/bold]system1" in capsys.readouterr().out
