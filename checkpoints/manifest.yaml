@@ -220,7 +220,7 @@ checkpoints:
   sha256: fb4480f143490a6384f652a06202d07cd9f7e44b934c936a27f3cca65772c65a
   beamline: beamlines/system1.yaml
   beamline_sha256: ff2141563c32f0d33e1f0b7f9ee13d8702d891e998bd96d1a0accaac629e1091
-  command: python -m optics_twin.surrogate fit beamlines/system1.yaml --samples 50000 --out checkpoints/surrogates/system1_twin.pt
+  command: python -m optics_twin.surrogate fit beamlines/system1.yaml --samples 50000 --out runs/system1_twin.pt && cp runs/system1_twin.pt checkpoints/surrogates/system1_twin.pt
   commit: 49aa891
   date: '2026-12-14'
   held_out:
@@ -239,7 +239,7 @@ checkpoints:
   sha256: dcfeef31a700aad99415fe704f3628d516e1a2e1200c8312569306637fb34b90
   beamline: beamlines/system2.yaml
   beamline_sha256: 43708a587019ff2b60848801169c93fef61919d8f47e3f2275fb296c0ee5b44a
-  command: python -m optics_twin.surrogate fit beamlines/system2.yaml --samples 50000 --out checkpoints/surrogates/system2_twin.pt
+  command: python -m optics_twin.surrogate fit beamlines/system2.yaml --samples 50000 --out runs/system2_twin.pt && cp runs/system2_twin.pt checkpoints/surrogates/system2_twin.pt
   commit: 49aa891
   date: '2026-12-14'
   held_out:
@@ -258,7 +258,7 @@ checkpoints:
   sha256: 9521b2454a194a672eb883e2d25bd4337a468ef27d8a074c028bbb8c10543de5
   beamline: beamlines/system1.yaml
   beamline_sha256: ff2141563c32f0d33e1f0b7f9ee13d8702d891e998bd96d1a0accaac629e1091
-  command: python -m optics_twin.surrogate fit beamlines/system1.yaml --data data/reference/system1_zemax.npz --out checkpoints/surrogates/system1_zemax.pt
+  command: python -m optics_twin.surrogate fit beamlines/system1.yaml --data data/reference/system1_zemax.npz --out runs/system1_zemax.pt && cp runs/system1_zemax.pt checkpoints/surrogates/system1_zemax.pt
   commit: 369e6a7
   date: '2026-12-14'
   held_out:
@@ -277,7 +277,7 @@ checkpoints:
   sha256: 39088291405c72a2d5bd9bf2938bde549cd839ae94b9862335fc9e826ba149d4
   beamline: beamlines/system2.yaml
   beamline_sha256: 43708a587019ff2b60848801169c93fef61919d8f47e3f2275fb296c0ee5b44a
-  command: python -m optics_twin.surrogate fit beamlines/system2.yaml --data data/reference/system2_zemax.npz --out checkpoints/surrogates/system2_zemax.pt
+  command: python -m optics_twin.surrogate fit beamlines/system2.yaml --data data/reference/system2_zemax.npz --out runs/system2_zemax.pt && cp runs/system2_zemax.pt checkpoints/surrogates/system2_zemax.pt
   commit: 369e6a7
   date: '2026-12-14'
   held_out:

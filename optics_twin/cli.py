@@ -179,6 +179,34 @@ def output_file(text: str) -> str:
     return text
 
 
+REPOSITORY = Path(__file__).resolve().parents[1]
+PROTECTED = ("checkpoints", "beamlines", "data")  # the repository's shipped inputs: no command writes there
+
+
+def output_file_of(*suffixes: str):
+    """An ``argparse`` type for a file to write with one of ``suffixes`` (e.g. ``".csv"``).
+
+    Besides :func:`output_file`'s checks it refuses another suffix (a ``--out run/last.pt`` for a CSV would
+    turn a checkpoint into a table) and overwriting a file the repository ships in ``checkpoints/``,
+    ``beamlines/`` or ``data/`` (write elsewhere and copy it there, as checkpoints/manifest.yaml says).
+    """
+
+    def check(text: str) -> str:
+        path = Path(text)
+        if path.suffix.lower() not in suffixes:
+            raise argparse.ArgumentTypeError(f"{text}: expected a {' or '.join(suffixes)} file")
+        resolved = path.resolve()
+        for folder in PROTECTED:
+            if resolved.is_relative_to(REPOSITORY / folder) and resolved.exists():
+                raise argparse.ArgumentTypeError(
+                    f"{text}: a file the repository ships ({folder}/); write elsewhere (and copy it there if meant)"
+                )
+        return output_file(text)
+
+    check.__name__ = "output_file_of"
+    return check
+
+
 def output_folder(text: str) -> str:
     """A folder to write into: it may not exist yet, but what would hold it must be a folder."""
     path = Path(text)

@@ -304,7 +304,10 @@ def build_parser() -> argparse.ArgumentParser:
     fit_cmd = commands.add_parser("fit", help="fit a surrogate to traced samples or to a dataset")
     fit_cmd.add_argument("beamline", help="beamline YAML file")
     fit_cmd.add_argument(
-        "--out", required=True, type=cli.output_file, help="checkpoint file to write (the best so far, as it trains)"
+        "--out",
+        required=True,
+        type=cli.output_file_of(".pt"),
+        help="checkpoint file to write (the best so far, as it trains)",
     )
     fit_cmd.add_argument("--samples", type=cli.at_least(20), default=50000, help="traced samples (ignored with --data)")
     fit_cmd.add_argument(
@@ -317,7 +320,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="how the data's params map to DOFs",
     )
     fit_cmd.add_argument(
-        "--save-samples", type=cli.output_file, metavar="FILE.npz", help="also save the traced samples (params, state)"
+        "--save-samples",
+        type=cli.output_file_of(".npz"),
+        metavar="FILE.npz",
+        help="also save the traced samples (params, state)",
     )
     option_types = {
         "epochs": (cli.positive_int, "training epochs (the best by validation error is kept)"),

@@ -124,12 +124,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--device", type=cli.device, default="cpu", help="torch device, e.g. cpu or cuda")
     parser.add_argument("--rerun", action="store_true", help="spawn the Rerun viewer with the ray paths")
     parser.add_argument(
-        "--save", type=cli.output_file, metavar="FILE.rrd", help="write a Rerun recording (never spawns a viewer)"
+        "--save",
+        type=cli.output_file_of(".rrd"),
+        metavar="FILE.rrd",
+        help="write a Rerun recording (never spawns a viewer)",
     )
     parser.add_argument("--max-rays", type=cli.positive_int, default=200, help="rays drawn in the recording")
     parser.add_argument(
         "--frame",
-        type=cli.output_file,
+        type=cli.output_file_of(".png", ".tiff", ".tif", ".npy"),
         metavar="FILE",
         help="write the simulated camera image (default camera noise): .png, .tiff or .npy (12-bit counts)",
     )

@@ -104,6 +104,15 @@ def export_policy(source: str | Path, target: str | Path) -> dict:
 
     It evaluates and records episodes like the full checkpoint but cannot resume training.
     """
+    if Path(target).suffix != ".pt":
+        raise CheckpointError(f"{target}: an agent checkpoint is a .pt file")
+    if Path(target).exists():
+        same = Path(source).exists() and Path(target).resolve() == Path(source).resolve()
+        raise CheckpointError(
+            f"{target}: {'is the checkpoint being exported' if same else 'exists'}; export to a new file"
+        )
+    if not Path(target).resolve().parent.is_dir():
+        raise CheckpointError(f"{target}: its folder {Path(target).parent} is not a folder that exists")
     saved = load(source)
     slim = {**saved, "agent": {k: saved["agent"][k] for k in ("actor", "normaliser")}, "policy_only": True}
     for key in ("rng", "torch_rng"):

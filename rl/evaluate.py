@@ -82,7 +82,7 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--surrogate", help="surrogate checkpoint for --backend surrogate")
     parser.add_argument(
         "--out",
-        type=cli.output_file,
+        type=cli.output_file_of(".csv"),
         help="per-episode CSV (default: next to the checkpoint, in runs/evaluate/ for a shipped one)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")

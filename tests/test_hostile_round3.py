@@ -91,3 +91,24 @@ def test_names_are_printed_as_text_not_markup(tmp_path, capsys):
     path.write_text(text)
     assert main([str(path)]) == 0
     assert "[/bold]system1" in capsys.readouterr().out
+
+
+def test_outputs_never_overwrite_an_input_a_shipped_file_or_a_file_of_another_kind(tmp_path, capsys):
+    from optics_twin.surrogate import main as surrogate
+    from rl.checkpoints import export_policy
+    from rl.evaluate import main as evaluate
+    from viz.layout import main as layout
+
+    agent = REPO / "checkpoints" / "agents" / "system1_paper_recipe_attention.pt"
+    before = agent.read_bytes()
+    with pytest.raises(SystemExit):
+        evaluate([str(agent), "--episodes", "2", "--out", str(agent)])  # a CSV over the checkpoint
+    with pytest.raises(OpticsTwinError, match="being exported"):
+        export_policy(agent, agent)
+    assert agent.read_bytes() == before
+    with pytest.raises(SystemExit):
+        layout([str(REPO / "beamlines" / "system1.yaml"), "--png", str(tmp_path / "layout.json")])
+    shipped = REPO / "checkpoints" / "surrogates" / "system1_twin.pt"
+    with pytest.raises(SystemExit):
+        surrogate(["fit", str(REPO / "beamlines" / "system1.yaml"), "--samples", "64", "--out", str(shipped)])
+    assert "a file the repository ships" in capsys.readouterr().err

@@ -114,7 +114,7 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--max-steps", type=cli.positive_int, default=10, help="steps before the episode stops")
     parser.add_argument("--epsilon", type=cli.positive_float, default=0.05, help="success threshold on WMAE, mm")
     parser.add_argument("--max-rays", type=cli.positive_int, default=150, help="rays drawn per step")
-    parser.add_argument("--save", type=cli.output_file, metavar="FILE.rrd", help="write a Rerun recording")
+    parser.add_argument("--save", type=cli.output_file_of(".rrd"), metavar="FILE.rrd", help="write a Rerun recording")
     parser.add_argument("--rerun", action="store_true", help="spawn the viewer")
     return parser
 

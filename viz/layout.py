@@ -225,7 +225,9 @@ def build_parser() -> cli.Parser:
     """The command-line parser (also used by the docs tests to check every documented command)."""
     parser = cli.Parser(prog="python -m viz.layout", description=__doc__.split("\n\n")[0])
     parser.add_argument("beamline", help="beamline YAML file")
-    parser.add_argument("--png", required=True, type=cli.output_file, help="image file to write")
+    parser.add_argument(
+        "--png", required=True, type=cli.output_file_of(".png", ".pdf", ".svg"), help="image file to write"
+    )
     cli.add_settings_option(parser)
     parser.add_argument("--max-rays", type=cli.positive_int, default=60, help="rays drawn")
     return parser
