@@ -126,6 +126,19 @@ def int_range(low: int, high: int):
     return check
 
 
+def float_range(low: float, high: float, low_open: bool = False):
+    """A finite number in [low, high] (or (low, high] with ``low_open``)."""
+
+    def check(text: str) -> float:
+        value = _number(text, float)
+        if value < low or value > high or (low_open and value == low):
+            raise argparse.ArgumentTypeError(f"{value:g}: must be in {'(' if low_open else '['}{low:g}, {high:g}]")
+        return value
+
+    check.__name__ = f"number in {'(' if low_open else '['}{low:g}, {high:g}]"
+    return check
+
+
 def cuda_help() -> str:
     import torch
 

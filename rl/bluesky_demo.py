@@ -50,7 +50,7 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--epsilon", type=cli.positive_float, default=0.05, help="success threshold on WMAE, mm")
     parser.add_argument("--max-steps", type=cli.positive_int, default=10, help="moves (blop: queries) allowed")
     parser.add_argument("--camera", choices=["image", "exact"], default="image", help="image fit or traced spot")
-    parser.add_argument("--noise", type=cli.nonnegative_float, default=1.0, help="camera noise, times the default")
+    parser.add_argument("--noise", type=cli.float_range(0, 1000), default=1.0, help="camera noise, times the default")
     parser.add_argument("--backlash", type=cli.nonnegative_float, default=0.0, help="motor backlash (mm or deg)")
     parser.add_argument("--quiet", action="store_true", help="print only the summary")
     return parser

@@ -21,6 +21,7 @@ import argparse
 import csv
 import dataclasses
 import json
+import os
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -35,7 +36,7 @@ from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.beamline import Beamline
 from optics_twin.checkpoint_io import check_same_beamline
-from optics_twin.errors import CheckpointError, OpticsTwinError, error_exit
+from optics_twin.errors import CheckpointError, OpticsTwinError, UsageError, error_exit
 from optics_twin.schema import BeamlineError
 from rl import checkpoints, run_folder
 from rl.agents import ACTORS, DDPG, DDPGConfig, HindsightBuffer
@@ -83,6 +84,30 @@ class Interrupted(Exception):
         self.run_dir, self.step = run_dir, step
 
 
+def memory_needed(config: TrainConfig, state_dim: int, n_dofs: int) -> tuple[int, int]:
+    """Bytes of the replay buffer (HindsightBuffer's float32 arrays) and, roughly, of the networks: actor,
+    critic, their targets and Adam's two moments, three hidden layers each."""
+    steps = config.max_steps
+    per_episode = 4 * ((steps + 1) * (state_dim + 4) + 4 + steps * n_dofs) + steps + 8
+    networks = 6 * 4 * (3 * config.ddpg.hidden**2 + config.ddpg.hidden * (2 * state_dim + 2 * n_dofs + 8))
+    return config.buffer_episodes * per_episode, networks
+
+
+def check_memory(config: TrainConfig, state_dim: int, n_dofs: int) -> None:
+    """Refuse, before allocating, a buffer and networks that need more than 80 % of this machine's memory."""
+    buffer, networks = memory_needed(config, state_dim, n_dofs)
+    try:
+        physical = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # not a POSIX system: no check
+        return
+    if buffer + networks > 0.8 * physical:
+        raise UsageError(
+            f"--buffer-episodes {config.buffer_episodes} and --hidden {config.ddpg.hidden} need about "
+            f"{(buffer + networks) / 2**30:.1f} GiB (buffer {buffer / 2**30:.1f}, networks {networks / 2**30:.1f}); "
+            f"this machine has {physical / 2**30:.1f} GiB"
+        )
+
+
 def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) -> Path:
     """Train an agent as ``config`` says; returns the run folder (see :mod:`rl.run_folder` for its rules)."""
     beamline_name = Path(config.beamline).stem
@@ -116,6 +141,7 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
     eval_pairs = evaluation_pairs(task, config.eval_episodes, config.eval_seed)
 
     agent = DDPG(config.agent, state_dim + 4, n_dofs, config.ddpg, device=config.device)
+    check_memory(config, state_dim, n_dofs)
     buffer = HindsightBuffer(config.buffer_episodes, config.max_steps, state_dim, n_dofs, config.her_ratio)
     step, episodes, updates, best = 0, 0, 0, (-1.0, -np.inf)
     if resume:
@@ -422,14 +448,14 @@ OPTIONS = {  # option: (type that checks its range, help with its unit)
     "agent": (str, "the actor: attention (the paper's), no-attention (its ablation) or ddpg (plain)"),
     "seed": (cli.seed, "seed of everything random in the run"),
     "device": (cli.device, "torch device of the networks and the backend"),
-    "total_steps": (cli.positive_int, "environment transitions to collect in all"),
-    "num_envs": (cli.positive_int, "environments stepped together (one batched trace per step)"),
-    "max_steps": (cli.positive_int, "training episode length, steps"),
-    "epsilon": (cli.positive_float, "training success threshold on WMAE, mm"),
+    "total_steps": (cli.int_range(1, 10**9), "environment transitions to collect in all"),
+    "num_envs": (cli.int_range(1, 4096), "environments stepped together (one batched trace per step)"),
+    "max_steps": (cli.int_range(1, 1000), "training episode length, steps"),
+    "epsilon": (cli.float_range(0, 1000, low_open=True), "training success threshold on WMAE, mm"),
     "observe_dofs": (None, "give the actor the motor positions too (the paper's input is [s_t; s_e])"),
     "observe_moves": (None, "give the actor the moves since the episode began (what encoders report)"),
     "camera_scale": (
-        cli.positive_float,
+        cli.float_range(0, 100, low_open=True),
         "train with a camera this many times wider and higher (>= 1): exploration that carries the spot past "
         "the sensor's edge does not end the episode; starts, targets and evaluation stay on the file's camera",
     ),
@@ -444,24 +470,27 @@ OPTIONS = {  # option: (type that checks its range, help with its unit)
         "times theirs at --total-steps (a resumed run may add it)",
     ),
     "lr_anneal_to": (cli.probability, "fraction of the learning rates left at --total-steps (with --lr-anneal-from)"),
-    "buffer_episodes": (cli.positive_int, "episodes the replay buffer holds"),
-    "learning_starts": (cli.nonnegative_int, "transitions collected before the first update"),
-    "updates_per_step": (cli.positive_float, "gradient updates per collected transition"),
-    "eval_every": (cli.positive_int, "transitions between evaluations"),
-    "eval_episodes": (cli.positive_int, "fixed (initial, target) pairs of each evaluation"),
-    "eval_max_steps": (cli.positive_int, "steps per evaluation episode"),
-    "eval_epsilon": (cli.positive_float, "evaluation success threshold on WMAE, mm"),
+    "buffer_episodes": (cli.int_range(1, 10**7), "episodes the replay buffer holds"),
+    "learning_starts": (cli.int_range(0, 10**9), "transitions collected before the first update"),
+    "updates_per_step": (cli.float_range(0, 100, low_open=True), "gradient updates per collected transition"),
+    "eval_every": (cli.int_range(1, 10**9), "transitions between evaluations"),
+    "eval_episodes": (cli.int_range(1, 100_000), "fixed (initial, target) pairs of each evaluation"),
+    "eval_max_steps": (cli.int_range(1, 1000), "steps per evaluation episode"),
+    "eval_epsilon": (cli.float_range(0, 1000, low_open=True), "evaluation success threshold on WMAE, mm"),
     "eval_seed": (cli.seed, "seed of the evaluation pairs"),
     "run_dir": (cli.output_folder, "run folder (default runs/<beamline>-<agent>-<seed>)"),
-    "hidden": (cli.positive_int, "hidden units per layer"),
-    "actor_lr": (cli.positive_float, "actor learning rate"),
-    "critic_lr": (cli.positive_float, "critic learning rate"),
+    "hidden": (cli.int_range(1, 8192), "hidden units per layer"),
+    "actor_lr": (cli.float_range(0, 1, low_open=True), "actor learning rate"),
+    "critic_lr": (cli.float_range(0, 1, low_open=True), "critic learning rate"),
     "gamma": (cli.probability, "discount factor"),
     "tau": (cli.probability, "soft target update rate"),
-    "sigma": (cli.nonnegative_float, "exploration noise, standard deviation of the action"),
-    "batch_size": (cli.positive_int, "transitions per gradient update"),
+    "sigma": (cli.float_range(0, 10), "exploration noise, standard deviation of the action"),
+    "batch_size": (cli.int_range(1, 65536), "transitions per gradient update"),
     "goal_error": (None, "give actor and critic the goal error s_e - spot and tanh of it over --goal-error-scale"),
-    "goal_error_scale": (cli.positive_float, "scale of the fine copy of the goal error, mm (with --goal-error)"),
+    "goal_error_scale": (
+        cli.float_range(0, 1000, low_open=True),
+        "scale of the fine copy of the goal error, mm (with --goal-error)",
+    ),
     "clip_target": (None, "clip the critic's TD targets at 0, the most any return can be (rewards are never positive)"),
 }
 
@@ -489,15 +518,54 @@ def build_parser() -> cli.Parser:
     return parser
 
 
+def check_config(config: TrainConfig, where: str) -> None:
+    """Check every option's value as the command line would (a run's config.json may have been edited)."""
+    values = {f.name: getattr(config, f.name) for f in dataclasses.fields(TrainConfig) if f.name != "ddpg"}
+    values |= {f.name: getattr(config.ddpg, f.name) for f in dataclasses.fields(DDPGConfig)}
+    for name, value in values.items():
+        kind = OPTIONS.get(name, (None, ""))[0]
+        if name in CHOICES and value not in CHOICES[name]:
+            raise CheckpointError(f"{where}: {name} {value!r}: expected one of {CHOICES[name]}")
+        if kind is None:
+            if name in OPTIONS and not isinstance(value, bool):
+                raise CheckpointError(f"{where}: {name} must be true or false, not {value!r}")
+            continue
+        if value is None or kind is str:
+            continue
+        if isinstance(value, bool) or not isinstance(value, int | float | str):
+            raise CheckpointError(f"{where}: {name} {value!r} is not a {kind.__name__}")
+        try:
+            kind(str(value))
+        except argparse.ArgumentTypeError as error:
+            raise CheckpointError(f"{where}: {name}: {error}") from None
+
+
+def read_run_config(path: Path, run: str) -> TrainConfig:
+    """A run's ``config.json`` as a :class:`TrainConfig`, every field known and in range."""
+    try:
+        saved = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise CheckpointError(f"{path}: not a readable run config ({error})") from None
+    if not isinstance(saved, dict) or not isinstance(saved.get("ddpg"), dict):
+        raise CheckpointError(f"{path}: expected a JSON object with a 'ddpg' object")
+    known = {f.name for f in dataclasses.fields(TrainConfig)}
+    known_ddpg = {f.name for f in dataclasses.fields(DDPGConfig)}
+    unknown = sorted(set(saved) - known) + sorted(f"ddpg.{k}" for k in set(saved["ddpg"]) - known_ddpg)
+    if unknown:
+        raise CheckpointError(f"{path}: unknown field(s) {', '.join(unknown)}")
+    ddpg = {"clip_target": False, **saved["ddpg"]}  # a run made before the clip existed goes on without it
+    config = TrainConfig(**{**saved, "ddpg": DDPGConfig(**ddpg), "run_dir": run})
+    check_config(config, str(path))
+    return config
+
+
 def parse_args(argv) -> tuple[TrainConfig, bool, bool]:
     args = build_parser().parse_args(argv)
     if args.resume:
         config_path = Path(args.resume) / "config.json"
         if not config_path.is_file():
             raise BeamlineError(f"--resume {args.resume}: no training run there (no config.json)")
-        saved = json.loads(config_path.read_text())
-        ddpg = {"clip_target": False, **saved["ddpg"]}  # a run made before the clip existed goes on without it
-        config = TrainConfig(**{**saved, "ddpg": DDPGConfig(**ddpg), "run_dir": args.resume})
+        config = read_run_config(config_path, args.resume)
     else:
         config = TrainConfig()
     for f in dataclasses.fields(TrainConfig):

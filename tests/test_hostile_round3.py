@@ -112,3 +112,42 @@ def test_outputs_never_overwrite_an_input_a_shipped_file_or_a_file_of_another_ki
     with pytest.raises(SystemExit):
         surrogate(["fit", str(REPO / "beamlines" / "system1.yaml"), "--samples", "64", "--out", str(shipped)])
     assert "a file the repository ships" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "args, says",
+    [
+        (["--buffer-episodes", "10000000"], "GiB"),
+        (["--hidden", "100000"], "must be in"),
+        (["--num-envs", "0"], "must be in"),
+        (["--sigma", "nan"], "finite"),
+    ],
+)
+def test_training_sizes_are_bounded_before_anything_is_allocated(args, says, tmp_path, capsys):
+    from rl.train import main
+
+    try:
+        code = main([*args, "--run-dir", str(tmp_path / "run")])
+    except SystemExit as exit_:  # argparse's own range errors
+        code = exit_.code
+    assert code == 2 and says in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize(
+    "change, says",
+    [({"num_envs": 0}, "num_envs"), ({"ddpg": {"sigma": float("nan")}}, "sigma"), ({"nope": 1}, "unknown")],
+)
+def test_a_run_config_edited_by_hand_is_checked_on_resume(change, says, tmp_path, capsys):
+    import json
+
+    from rl.train import TrainConfig, main
+
+    run = tmp_path / "run"
+    run.mkdir()
+    config = json.loads(json.dumps(__import__("dataclasses").asdict(TrainConfig())))
+    for key, value in change.items():
+        config[key] = {**config[key], **value} if isinstance(value, dict) else value
+    (run / "config.json").write_text(json.dumps(config))
+    assert main(["--resume", str(run)]) == 2
+    assert says in capsys.readouterr().err
