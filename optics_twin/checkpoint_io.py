@@ -180,13 +180,32 @@ def check_same_beamline(beamline, saved: dict, what: str) -> None:
         )
 
 
-def upgrade(source: str | Path, target: str | Path) -> dict:
-    """Convert an old-format checkpoint that you trust to the current format (with its digest).
+def _legacy_globals() -> list:
+    """The types old-format checkpoints really hold besides tensors: numpy arrays, dtypes and scalars (the
+    replay-buffer positions, RNG states and evaluation figures of the first formats)."""
+    import numpy as np
 
-    This is the one place that unpickles arbitrary objects (``weights_only=False``): run it only on
-    files you made yourself.
+    core = getattr(np, "_core", None) or np.core
+    allowed = [np.ndarray, np.dtype, core.multiarray._reconstruct, core.multiarray.scalar]
+    allowed += [type(np.dtype(code)) for code in "?bhilqBHILQefdgFDG" if hasattr(np, "dtypes")]
+    return allowed
+
+
+def upgrade(source: str | Path, target: str | Path) -> dict:
+    """Convert an old-format checkpoint to the current format (with its digest).
+
+    Old files are read with ``weights_only`` and an allow-list of the types they really contain
+    (:func:`_legacy_globals`): a file that holds anything else, such as a crafted pickle that would run
+    code, is refused before any of it runs.
     """
-    saved = torch.load(source, map_location="cpu", weights_only=False)
+    try:
+        with torch.serialization.safe_globals(_legacy_globals()):
+            saved = torch.load(source, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as error:
+        first = str(error).strip().splitlines()[0][:200] if str(error).strip() else "a type outside the allow-list"
+        raise BeamlineError(
+            f"{source}: holds more than an old checkpoint may (refused, nothing run): {first}"
+        ) from None
     if not isinstance(saved, dict) or saved.get("format") not in LEGACY_FORMATS:
         raise BeamlineError(f"{source}: not an old-format optics-twin checkpoint")
     saved["format"] = LEGACY_FORMATS[saved["format"]]
@@ -213,10 +232,10 @@ def _refresh_beamline_hash(saved: dict) -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m optics_twin.checkpoint_io",
-        description="Convert an old-format checkpoint you trust to the current, digest-checked format.",
+        description="Convert an old-format checkpoint to the current, digest-checked format.",
     )
     commands = parser.add_subparsers(dest="command", required=True)
-    up = commands.add_parser("upgrade", help="convert OLD.pt (made by you: it is unpickled) to NEW.pt")
+    up = commands.add_parser("upgrade", help="convert OLD.pt to NEW.pt (read weights-only, nothing executed)")
     up.add_argument("old")
     up.add_argument("new")
     args = parser.parse_args(argv)

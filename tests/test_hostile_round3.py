@@ -151,3 +151,35 @@ def test_a_run_config_edited_by_hand_is_checked_on_resume(change, says, tmp_path
     (run / "config.json").write_text(json.dumps(config))
     assert main(["--resume", str(run)]) == 2
     assert says in capsys.readouterr().err
+
+
+class _Payload:
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        import os
+
+        return (os.system, (f"touch {self.marker}",))
+
+
+def test_upgrade_reads_old_files_weights_only_and_never_runs_a_payload(tmp_path, capsys):
+    import torch
+
+    from optics_twin.checkpoint_io import main as checkpoint_io
+    from optics_twin.checkpoint_io import read_checkpoint
+
+    old = tmp_path / "old.pt"
+    rng_state = np.random.default_rng(0).bit_generator.state
+    legacy = {"format": "optics-twin-agent/1", "weights": np.arange(6.0), "best": np.float64(0.5), "rng": rng_state}
+    torch.save(legacy, old)
+    assert checkpoint_io(["upgrade", str(old), str(tmp_path / "new.pt")]) == 0
+    upgraded = read_checkpoint(tmp_path / "new.pt", "optics-twin-agent/2", "agent")
+    assert float(upgraded["best"]) == 0.5
+
+    marker = tmp_path / "ran"
+    evil = tmp_path / "evil.pt"
+    torch.save({"format": "optics-twin-agent/1", "x": _Payload(marker)}, evil)
+    assert checkpoint_io(["upgrade", str(evil), str(tmp_path / "out.pt")]) == 2
+    assert "nothing run" in capsys.readouterr().err
+    assert not marker.exists() and not (tmp_path / "out.pt").exists()
