@@ -122,11 +122,19 @@ def align(
             if aligned(error, state):
                 break
             actions = np.asarray(aligner.propose(active), float)[0]
+            if actions.shape != (len(names),) or not np.isfinite(actions).all():
+                outcome["message"] = f"the aligner proposed no finite move at step {k}: stopped where last measured"
+                yield from _record(readout, k, error, target, None, outcome["message"], devices)
+                break
             wanted = np.clip(dofs + np.clip(actions * task.steps_per_action, -cap, cap), task.low, task.high)
-            yield from bps.mv(*[arg for n, value in zip(names, wanted, strict=True) for arg in (motors[n], value)])
-            dofs = np.array([motors[n].position for n in names])
-            yield from bps.trigger(camera, wait=True)
-            state, beam = camera.state()
+            try:
+                yield from bps.mv(*[arg for n, value in zip(names, wanted, strict=True) for arg in (motors[n], value)])
+                dofs = np.array([motors[n].position for n in names])
+                yield from bps.trigger(camera, wait=True)
+                state, beam = camera.state()
+            except Exception:  # a motor or the camera failed mid-step: put back what moved, then fail the run
+                yield from _return_to(motors, names, good)
+                raise
             outcome["steps"] = k
             aligner.observe(active, dofs[None].copy(), state[None].copy(), np.array([beam]))
             if not beam:
@@ -138,6 +146,8 @@ def align(
             error = float(wmae(state, target))
             yield from _record(readout, k, error, target, _attention(aligner), "", devices)
         outcome["wmae"] = error
+        if outcome["message"]:  # stopped early, said why
+            return
         outcome["success"] = aligned(error, state)
         if outcome["success"]:
             outcome["message"] = "aligned"
@@ -148,6 +158,17 @@ def align(
 
     yield from inner()
     return outcome
+
+
+def _return_to(motors: dict, names, positions):
+    """Move every motor that is not at its last measured position back there; one that fails stays."""
+    for name, position in zip(names, positions, strict=True):
+        motor = motors[name]
+        try:
+            if not np.isclose(motor.position, position):
+                yield from bps.mv(motor, position)
+        except Exception:  # noqa: BLE001  (the motor that failed: the others still go back)
+            continue
 
 
 def _attention(aligner):

@@ -202,3 +202,48 @@ def test_a_noisy_camera_still_finds_the_spot():
         fit = fit_spot(image, grid, min_signal=0.05 * camera.full_signal())
         assert fit.beam
         assert np.abs(fit.state - truth).max() < 0.05  # mm: within the tighter success threshold
+
+
+class Small(Pushy):
+    """Small moves that keep the beam on the camera."""
+
+    def propose(self, active):
+        return np.full((1, self.n), 0.05 * self.sign)
+
+
+def test_a_motor_that_fails_mid_plan_leaves_every_motor_at_the_last_measured_position():
+    sim = SimulatedBeamline.from_yaml(SYSTEM1, camera=CameraModel.ideal())
+    broken, calls = sim.motors["m2.tilt_x"], {"n": 0}
+    real_set = broken.set
+
+    def set_then_fail(position, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 2:  # the second step's move
+            raise RuntimeError("controller fault")
+        return real_set(position, **kwargs)
+
+    broken.set = set_then_fail
+    engine = RunEngine({})
+    documents = record(engine)
+    with pytest.raises(RuntimeError, match="controller fault"):
+        engine(align(Small(), sim.motors, sim.camera, [1.0, 1.0, 0.12, 0.1], 0.001, 5))
+    measured = [d["data"] for n, d in documents if n == "event"][-1]  # the last reading the plan recorded
+    for name, motor in sim.motors.items():
+        assert motor.position == pytest.approx(measured[motor.name], abs=1e-9), name
+    stop = next(d for n, d in documents if n == "stop")
+    assert stop["exit_status"] == "fail" and "controller fault" in stop["reason"]
+
+
+class Adversarial(Pushy):
+    def propose(self, active):
+        return np.full((1, self.n), np.nan)
+
+
+def test_a_nan_action_stops_the_plan_where_it_was_measured():
+    sim = SimulatedBeamline.from_yaml(SYSTEM1, camera=CameraModel.ideal())
+    before = {n: m.position for n, m in sim.motors.items()}
+    result = RunEngine({}, call_returns_result=True)(
+        align(Adversarial(), sim.motors, sim.camera, [1.0, 1.0, 0.12, 0.1], 0.05, 3)
+    ).plan_result
+    assert not result["success"] and "no finite move" in result["message"]
+    assert {n: m.position for n, m in sim.motors.items()} == before
