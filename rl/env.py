@@ -43,6 +43,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from optics_twin.backends import Backend, make_backend
+from optics_twin.errors import UsageError  # a ValueError: what gymnasium users catch
 
 _MAX_DRAWS = 200
 
@@ -158,21 +159,34 @@ class AlignmentTask:
         options = options or {}
         unknown = set(options) - {"initial_dofs", "target_dofs", "target_state"}
         if unknown:
-            raise ValueError(
+            raise UsageError(
                 f"unknown reset options {sorted(unknown)}; expected initial_dofs, target_dofs or target_state"
             )
         for key, size in (("initial_dofs", self.n_dofs), ("target_dofs", self.n_dofs), ("target_state", 4)):
             if key in options:
                 value = np.asarray(options[key], float)
                 if value.shape[-1:] != (size,) or not np.isfinite(value).all():
-                    raise ValueError(f"options[{key!r}] must be {size} finite numbers, got {options[key]!r}")
-        if "target_state" in options and (np.asarray(options["target_state"], float)[..., 2:] <= 0).any():
-            raise ValueError("options['target_state']: the semi-axes a, b must be > 0 mm")
+                    raise UsageError(f"options[{key!r}] must be {size} finite numbers, got {options[key]!r}")
+        if "target_state" in options:
+            target = np.asarray(options["target_state"], float)
+            if (target[..., 2:] <= 0).any():
+                raise UsageError("options['target_state']: the semi-axes a, b must be > 0 mm")
+            if (target < self.state_low).any() or (target > self.state_high).any():
+                raise UsageError(
+                    f"options['target_state'] {target.tolist()}: off the sensor (centre within "
+                    f"+-{self.state_high[0]:g} x +-{self.state_high[1]:g} mm, semi-axes at most its width and height)"
+                )
+        for key in ("initial_dofs", "target_dofs"):
+            if key in options:
+                value = np.asarray(options[key], float)
+                out = (value < self.low - 1e-12) | (value > self.high + 1e-12)
+                if out.any():
+                    raise UsageError(f"options[{key!r}]: outside the DOF ranges (offsets from nominal, mm and degrees)")
         if "initial_dofs" in options:
             dofs = np.broadcast_to(np.asarray(options["initial_dofs"], float), (n, self.n_dofs)).copy()
             states, valid = self.measure(dofs)
             if not valid.all():
-                raise ValueError("options['initial_dofs']: the beam does not reach the detector there")
+                raise UsageError("options['initial_dofs']: the beam does not reach the detector there")
         else:
             dofs, states = self.draw_valid(rng, n)
         if "target_state" in options:
@@ -181,7 +195,7 @@ class AlignmentTask:
             t_dofs = np.broadcast_to(np.asarray(options["target_dofs"], float), (n, self.n_dofs))
             targets, valid = self.measure(t_dofs)
             if not valid.all():
-                raise ValueError("options['target_dofs']: the beam does not reach the detector there")
+                raise UsageError("options['target_dofs']: the beam does not reach the detector there")
         else:
             targets = self.draw_valid(rng, n)[1]
         return dofs, states, targets

@@ -183,3 +183,14 @@ def test_upgrade_reads_old_files_weights_only_and_never_runs_a_payload(tmp_path,
     assert checkpoint_io(["upgrade", str(evil), str(tmp_path / "out.pt")]) == 2
     assert "nothing run" in capsys.readouterr().err
     assert not marker.exists() and not (tmp_path / "out.pt").exists()
+
+
+def test_a_target_off_the_sensor_or_a_start_outside_the_ranges_is_refused():
+    import gymnasium
+
+    env = gymnasium.make("optics_twin/BeamlineAlign-v0", beamline=str(REPO / "beamlines" / "system1.yaml"))
+    with pytest.raises(ValueError, match="off the sensor"):
+        env.reset(options={"target_state": [9.0, 0.0, 0.1, 0.1]})
+    with pytest.raises(ValueError, match="outside the DOF ranges"):
+        env.reset(options={"initial_dofs": [5.0] + [0.0] * 11})
+    env.reset(seed=0, options={"target_state": [0.5, -0.3, 0.12, 0.11]})  # on the sensor: fine
