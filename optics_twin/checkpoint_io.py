@@ -116,8 +116,13 @@ def _non_finite(obj, where="") -> str | None:
             found = _non_finite(value, f"{where}[{i}]")
             if found:
                 return found
-    elif isinstance(obj, torch.Tensor) and obj.is_floating_point() and not torch.isfinite(obj).all():
-        return where
+    elif isinstance(obj, torch.Tensor):
+        if obj.is_complex():  # no checkpoint of the project holds complex numbers
+            return f"{where} (complex)"
+        if obj.is_floating_point() and not torch.isfinite(obj).all():
+            return where
+    elif isinstance(obj, complex):
+        return f"{where} (complex)"
     return None
 
 

@@ -194,3 +194,14 @@ def test_a_target_off_the_sensor_or_a_start_outside_the_ranges_is_refused():
     with pytest.raises(ValueError, match="outside the DOF ranges"):
         env.reset(options={"initial_dofs": [5.0] + [0.0] * 11})
     env.reset(seed=0, options={"target_state": [0.5, -0.3, 0.12, 0.11]})  # on the sensor: fine
+
+
+def test_complex_numbers_in_a_checkpoint_are_refused(tmp_path):
+    import torch
+
+    from optics_twin.checkpoint_io import read_checkpoint, save_checkpoint
+
+    path = tmp_path / "c.pt"
+    save_checkpoint(path, {"format": "optics-twin-agent/2", "w": torch.tensor([1 + 0j, complex("inf")])})
+    with pytest.raises(OpticsTwinError, match="complex"):
+        read_checkpoint(path, "optics-twin-agent/2", "agent")
