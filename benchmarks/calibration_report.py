@@ -66,7 +66,7 @@ def noise_floor(dofs, states, valid, low, high) -> np.ndarray:
     return np.abs(residual).mean(0) / np.sqrt(2.0)
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("beamline")
     parser.add_argument("data")
@@ -75,7 +75,11 @@ def main(argv=None) -> int:
     parser.add_argument("--holdout", type=float, default=0.1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--restarts", type=int, default=FitSettings.restarts)
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
     os.environ.setdefault("TQDM_DISABLE", "1")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,268 @@
+"""Every committed table and plot, by name: the one command that made it, and a quick variant.
+
+    python -m benchmarks.reproduce list                    # names, folders, wall times as committed
+    python -m benchmarks.reproduce headline                # the README's table, into runs/reproduce/headline
+    python -m benchmarks.reproduce paper-table-system1 --quick
+    python -m benchmarks.reproduce headline --into-results # overwrite results/headline (the committed copy)
+
+Each name runs its benchmark's ``main`` with the arguments recorded here, which are the ones in the committed
+folder's ``command.txt`` (checkpoints by their names in checkpoints/manifest.yaml). By default the output goes
+to ``runs/reproduce/NAME`` so that the committed copy is not overwritten; ``--into-results`` writes over it.
+``--quick`` runs the same code on a few pairs (what CI runs): it checks that the command still works, not its
+figures. results/README.md lists every table with its date, commit and wall time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import importlib
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from optics_twin.errors import UsageError, error_exit
+
+AGENTS = "checkpoints/agents"
+S1_CALIBRATED = "beamlines/system1_calibrated_300.yaml"
+S2_CALIBRATED = "beamlines/system2_calibrated_300.yaml"
+
+
+@dataclass(frozen=True)
+class Table:
+    """One committed result: ``module.main(args + ["--out", folder])``; ``quick`` replaces the size options."""
+
+    folder: str  # under results/
+    module: str
+    args: tuple[str, ...]
+    quick: tuple[str, ...]
+    what: str
+    out_flag: str | None = "--out"  # None: the module takes its folder otherwise (in args), or prints
+    stdout_to: str | None = None  # file in the output folder that receives what the module prints
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+
+PAPER_RECIPE = tuple(f"{AGENTS}/system1_paper_recipe_{k}.pt" for k in ("attention", "no_attention", "ddpg"))
+
+TABLES: dict[str, Table] = {
+    "headline": Table(
+        "headline",
+        "benchmarks.headline",
+        ("--pairs", "200", "--seeds", "0", "--baseline-pairs", "100"),
+        ("--quick",),
+        "the README's table: agents, the model-based aligner and GA on the drawing, calibrated twin, machine",
+    ),
+    "paper-table-system1": Table(
+        "system1_raytrace",
+        "rl.benchmark",
+        ("--beamline", "beamlines/system1.yaml", "--backend", "raytrace", "--agents", *PAPER_RECIPE)
+        + ("--pairs", "100", "--seeds", "0", "--slow-pairs", "5"),
+        ("--beamline", "beamlines/system1.yaml", "--agents", PAPER_RECIPE[0], "--quick", "--methods", "DE", "model"),
+        "the paper's Table 1 layout on the traced system1, every method, the paper's figures beside",
+    ),
+    "paper-table-system1-mlp": Table(
+        "system1_surrogate_zemax",
+        "rl.benchmark",
+        ("--beamline", "beamlines/system1.yaml", "--backend", "surrogate")
+        + ("--surrogate", "checkpoints/surrogates/system1_zemax.pt", "--model", "beamlines/system1.yaml")
+        + ("--agents", f"{AGENTS}/system1_agent_paper_mlp.pt", PAPER_RECIPE[0])
+        + ("--pairs", "100", "--seeds", "0", "--slow-pairs", "5"),
+        ("--beamline", "beamlines/system1.yaml", "--backend", "surrogate")
+        + ("--surrogate", "checkpoints/surrogates/system1_zemax.pt", "--quick", "--methods", "GA"),
+        "system1 on the paper's own environment (the MLP fitted to its Zemax samples)",
+    ),
+    "paper-table-system2": Table(
+        "system2_raytrace",
+        "rl.benchmark",
+        ("--beamline", "beamlines/system2.yaml", "--backend", "raytrace", "--agents", f"{AGENTS}/system2_agent.pt")
+        + ("--methods", "DE", "GA", "PSO", "BO", "--pairs", "100", "--seeds", "0", "1", "--slow-pairs", "10"),
+        ("--beamline", "beamlines/system2.yaml", "--quick", "--methods", "PSO"),
+        "the paper's baselines on the traced system2",
+        notes=("the committed agent row is an agent trained on system2's distilled surrogate (git show 2a82bac);",),
+    ),
+    "aligners-system2": Table(
+        "system2_raytrace_aligners",
+        "rl.benchmark",
+        ("--beamline", "beamlines/system2.yaml", "--backend", "raytrace")
+        + ("--methods", "NM", "CMA-ES", "LM-Broyden", "model", "--pairs", "100", "--seeds", "0"),
+        ("--beamline", "beamlines/system2.yaml", "--quick", "--methods", "NM", "LM-Broyden"),
+        "practitioners' optimisers and the model-based aligner on system2",
+        notes=("the committed table also has an agent row (an agent no longer shipped; git show 2a82bac);",),
+    ),
+    "model-based-system1": Table(
+        "system1_raytrace_model_based",
+        "rl.benchmark",
+        ("--beamline", "beamlines/system1.yaml", "--methods", "LM-Broyden", "model", "--pairs", "500")
+        + ("--seeds", "0", "1", "2"),
+        ("--beamline", "beamlines/system1.yaml", "--methods", "model", "--quick"),
+        "the model-based aligner on the twin it models, the paper's protocol (500 x 3)",
+    ),
+    "model-based-system1-mlp": Table(
+        "system1_surrogate_zemax_model_based",
+        "rl.benchmark",
+        ("--beamline", "beamlines/system1.yaml", "--backend", "surrogate")
+        + ("--surrogate", "checkpoints/surrogates/system1_zemax.pt", "--model", "beamlines/system1.yaml")
+        + ("--methods", "LM-Broyden", "model", "--pairs", "200", "--seeds", "0", "1", "2"),
+        ("--beamline", "beamlines/system1.yaml", "--backend", "surrogate")
+        + ("--surrogate", "checkpoints/surrogates/system1_zemax.pt", "--methods", "model", "--quick"),
+        "the nominal twin as the model of the paper's environment (mismatched)",
+    ),
+    "model-based-system1-perturbed": Table(
+        "system1_perturbed_model_based",
+        "rl.benchmark",
+        ("--beamline", "beamlines/system1_calibrated.yaml", "--perturb", "beamlines/randomization.yaml")
+        + ("--machine-seed", "0", "--methods", "LM-Broyden", "model", "--pairs", "200", "--seeds", "0", "1", "2"),
+        ("--beamline", "beamlines/system1_calibrated.yaml", "--perturb", "beamlines/randomization.yaml")
+        + ("--methods", "model", "--quick"),
+        "the calibrated twin driving a machine perturbed by what calibration leaves, with readout noise",
+    ),
+    "model-based-system2": Table(
+        "system2_raytrace_model_based",
+        "rl.benchmark",
+        ("--beamline", "beamlines/system2.yaml", "--methods", "LM-Broyden", "model", "--pairs", "200")
+        + ("--seeds", "0", "1", "2"),
+        ("--beamline", "beamlines/system2.yaml", "--methods", "model", "--quick"),
+        "the model-based aligner on system2, matched",
+    ),
+    "transfer-system1": Table(
+        "transfer/system1_edge",
+        "rl.transfer",
+        ("matrix", "--system", "system1", "--pairs", "500", "--max-k", "50", "--guard", S1_CALIBRATED)
+        + ("--agents", "calibrated twin=checkpoints/agents/system1_agent_calibrated.pt"),
+        ("matrix", "--system", "system1", "--quick", "--agents", f"calibrated={AGENTS}/system1_agent_calibrated.pt"),
+        "system1's calibrated-twin agent on the drawing, its twin and the machine stand-in, with the guard",
+        notes=("the committed matrix also has a randomised agent's rows (git show 2a82bac);",),
+    ),
+    "transfer-system1-model-based": Table(
+        "transfer/system1_model_based",
+        "rl.transfer",
+        ("matrix", "--system", "system1", "--pairs", "200", "--max-k", "10", "--models")
+        + (
+            f"model-based, calibrated twin as model={S1_CALIBRATED}",
+            "model-based, nominal twin as model=beamlines/system1.yaml",
+        ),
+        ("matrix", "--system", "system1", "--quick", "--models", f"calibrated={S1_CALIBRATED}"),
+        "the model-based aligner on system1's machine stand-in, with each twin as its model",
+    ),
+    "transfer-system2": Table(
+        "transfer/system2_dr_nomoves",
+        "rl.transfer",
+        ("matrix", "--system", "system2", "--machine", "twin", "--pairs", "500", "--max-k", "10", "--agents")
+        + (f"calibrated twin + randomisation (system2 spec), 130k={AGENTS}/system2_agent_calibrated.pt",),
+        ("matrix", "--system", "system2", "--machine", "twin", "--quick")
+        + ("--agents", f"calibrated={AGENTS}/system2_agent_calibrated.pt"),
+        "system2's calibrated-twin agent (randomised) judged by the traced machine stand-in",
+    ),
+    "transfer-system2-model-based": Table(
+        "transfer/system2_model_based",
+        "rl.transfer",
+        ("matrix", "--system", "system2", "--machine", "twin", "--pairs", "200", "--max-k", "10", "--models")
+        + (f"model-based, calibrated twin as model={S2_CALIBRATED}",),
+        ("matrix", "--system", "system2", "--machine", "twin", "--quick", "--models", f"calibrated={S2_CALIBRATED}"),
+        "the model-based aligner on system2's machine stand-in",
+    ),
+    "calibration-system1": Table(
+        "calibration/system1",
+        "benchmarks.calibration_report",
+        ("beamlines/system1.yaml", "data/reference/system1_zemax.npz", "--sizes")
+        + ("25", "50", "100", "200", "500", "1000", "all", "--restarts", "0"),
+        ("beamlines/system1.yaml", "data/reference/system1_zemax.npz", "--sizes", "25", "--restarts", "0"),
+        "how the calibrated twin, a linear fit and the paper's MLP predict held-out samples, against N",
+    ),
+    "bluesky-noise": Table(
+        "bluesky",
+        "benchmarks.camera_noise",
+        (
+            "beamlines/system1.yaml",
+            "--agent",
+            PAPER_RECIPE[0],
+            "--pairs",
+            "30",
+            "--noise",
+            "0",
+            "1",
+            "2",
+            "3",
+            "5",
+            "10",
+        ),
+        ("beamlines/system1.yaml", "--agent", PAPER_RECIPE[0], "--pairs", "2", "--noise", "0", "1"),
+        "coverage against camera noise, the aligners run as Bluesky plans",
+    ),
+    "xrt-agreement": Table(
+        "xrt_agreement",
+        "benchmarks.compare_xrt",
+        ("--settings", "50", "--rays", "2000"),
+        ("--settings", "1", "--rays", "100"),
+        "the twin against xrt 2.0, ray by ray, on the three X-ray examples (agreement.txt)",
+        out_flag=None,
+        stdout_to="agreement.txt",
+    ),
+    "xrt-blop-widths": Table(
+        "xrt_agreement",
+        "benchmarks.compare_xrt",
+        ("--rays", "2000"),
+        ("--rays", "200"),
+        "kb_blop's spot widths against each bender beside blop's own xrt model (blop_widths.md, .png)",
+        out_flag="--blop-widths",
+    ),
+    "kb-focus": Table(
+        "kb_focus",
+        "benchmarks.kb_focus",
+        ("--starts", "100", "--budget", "30", "--blop-starts", "30"),
+        ("--quick", "--methods", "model", "nelder-mead"),
+        "focusing blop's KB beamline by its benders: the model-based aligner, Nelder-Mead, blop",
+    ),
+}
+
+
+def command(name: str, quick: bool, out: Path) -> tuple[str, list[str]]:
+    """The module and the argument list that ``name`` runs."""
+    table = TABLES[name]
+    args = list(table.quick if quick else table.args)
+    if table.out_flag:
+        args += [table.out_flag, str(out)]
+    return table.module, args
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.reproduce", description=__doc__.split("\n\n")[0])
+    parser.add_argument("name", choices=["list", *TABLES], help="a table's name, or 'list'")
+    parser.add_argument("--quick", action="store_true", help="the same code on a few pairs (what CI runs)")
+    parser.add_argument("--into-results", action="store_true", help="write over the committed copy in results/")
+    parser.add_argument("--out", help="output folder (default runs/reproduce/NAME[_quick])")
+    parser.add_argument("--dry-run", action="store_true", help="print the command, run nothing")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.name == "list":
+        for name, table in TABLES.items():
+            print(f"{name:32} results/{table.folder:36} {table.what}")
+        return 0
+    if args.into_results and (args.quick or args.out):
+        return error_exit(UsageError("--into-results writes the full table into results/: no --quick, no --out"))
+    table = TABLES[args.name]
+    default = Path("runs/reproduce") / (args.name + ("_quick" if args.quick else ""))
+    out = Path("results") / table.folder if args.into_results else Path(args.out or default)
+    module, command_args = command(args.name, args.quick, out)
+    print(f"python -m {module} " + " ".join(repr(a) if " " in a else a for a in command_args))
+    for note in table.notes:
+        print(f"note: {note}")
+    if args.dry_run:
+        return 0
+    started = time.perf_counter()
+    run = importlib.import_module(module).main
+    if table.stdout_to:
+        out.mkdir(parents=True, exist_ok=True)
+        with open(out / table.stdout_to, "w") as f, contextlib.redirect_stdout(f):
+            code = run(command_args)
+    else:
+        code = run(command_args)
+    print(f"{args.name}: exit {code}, {time.perf_counter() - started:.0f} s, output in {out}")
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
