@@ -13,8 +13,11 @@ from optics_twin.randomize import RandomizationSpec
 from optics_twin.reference import load_dataset
 from tests.conftest import REPO, tiny_train_config
 
-LAUGHS = "a: &a [" + ", ".join(['"lol"'] * 9) + "]\n" + "".join(
-    f"{b}: &{b} [" + ", ".join([f"*{a}"] * 9) + "]\n" for a, b in zip("abcdefgh", "bcdefghi", strict=True)
+LAUGHS = (
+    "a: &a ["
+    + ", ".join(['"lol"'] * 9)
+    + "]\n"
+    + "".join(f"{b}: &{b} [" + ", ".join([f"*{a}"] * 9) + "]\n" for a, b in zip("abcdefgh", "bcdefghi", strict=True))
 )
 
 
