@@ -55,7 +55,7 @@ import torch
 from optics_twin import cli
 from optics_twin.backends import RaytraceBackend, SurrogateBackend
 from optics_twin.beamline import Beamline, load
-from optics_twin.errors import OpticsTwinError, error_exit
+from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from optics_twin.reference import Dataset, read_dataset
 from optics_twin.schema import BeamlineError
 from rl.aligners.base import run_aligner
@@ -468,6 +468,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command in ("prepare", "machine-twin") and not paths.data.is_file():
             raise BeamlineError(f"{paths.data}: the reference data is not there (run from the repository root)")
+        if args.command in ("prepare", "machine-twin") and args.quick:
+            targets = [paths.machine, paths.calibrated] if args.command == "prepare" else [paths.machine_twin]
+            shipped = [t for t in targets if Path(t).is_file()]
+            if shipped:
+                raise UsageError(
+                    f"{args.command} --quick would replace {', '.join(map(str, shipped))} with quick fits: "
+                    "it is a check of the code, for a copy of the repository"
+                )
         if args.command == "prepare":
             report = prepare(paths, args.seed, args.quick)
             print(

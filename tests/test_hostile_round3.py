@@ -208,3 +208,13 @@ def test_complex_numbers_in_a_checkpoint_are_refused(tmp_path):
     save_checkpoint(path, {"format": "optics-twin-agent/2", "w": torch.tensor([1 + 0j, complex("inf")])})
     with pytest.raises(OpticsTwinError, match="complex"):
         read_checkpoint(path, "optics-twin-agent/2", "agent")
+
+
+def test_quick_transfer_fits_never_replace_the_shipped_ones(monkeypatch, capsys):
+    from rl.transfer import main
+
+    monkeypatch.chdir(REPO)
+    shipped = REPO / "checkpoints" / "surrogates" / "system1_machine.pt"
+    before = shipped.read_bytes()
+    assert main(["prepare", "--quick"]) == 2
+    assert "would replace" in capsys.readouterr().err and shipped.read_bytes() == before
