@@ -17,13 +17,16 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import shutil
+import socket
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from optics_twin.checkpoint_io import atomic_write
+from optics_twin.errors import UsageError
 from optics_twin.extras import installed
 from optics_twin.schema import BeamlineError
 
@@ -56,6 +59,76 @@ METRIC_FIELDS = [
     "updates",
     "seconds",
 ]
+
+
+class RunLock:
+    """``run.lock`` in a run folder: the pid and host of the one ``rl.train`` that uses it.
+
+    A second trainer on the same folder (a resume, an ``--overwrite``) is refused while the holder runs;
+    a lock whose process is gone (killed, the machine restarted) is stale and taken over, with a note.
+    """
+
+    def __init__(self, run_dir: Path):
+        self.path = Path(run_dir) / "run.lock"
+        self.held = False
+
+    def _holder(self) -> tuple[int, str] | None:
+        try:
+            pid, host = self.path.read_text().split()[:2]
+            return int(pid), host
+        except (OSError, ValueError):
+            return None
+
+    def acquire(self) -> None:
+        self.created = not self.path.parent.exists()  # a folder made only for the lock goes with it
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        for _ in range(2):
+            try:
+                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                holder = self._holder()
+                if holder and holder[1] == socket.gethostname() and _alive(holder[0]):
+                    raise UsageError(
+                        f"{self.path.parent}: another rl.train (pid {holder[0]}) is using this run folder; "
+                        "wait for it, or stop it"
+                    ) from None
+                if holder and holder[1] != socket.gethostname():
+                    raise UsageError(
+                        f"{self.path.parent}: locked by a process on {holder[1]} (pid {holder[0]}); remove "
+                        f"{self.path} if that run is over"
+                    ) from None
+                print(f"note: {self.path} was left by a run that is gone; taking it over", file=sys.stderr)
+                self.path.unlink(missing_ok=True)
+                continue
+            with os.fdopen(fd, "w") as handle:
+                handle.write(f"{os.getpid()} {socket.gethostname()}\n")
+            self.held = True
+            return
+        raise UsageError(f"{self.path}: cannot take the run folder's lock")
+
+    def release(self) -> None:
+        if self.held:
+            self.path.unlink(missing_ok=True)
+            self.held = False
+            if self.created and not any(self.path.parent.iterdir()):
+                self.path.parent.rmdir()
+
+    def __enter__(self) -> RunLock:
+        self.acquire()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # it exists, owned by someone else
+        return True
+    return True
 
 
 def holds_a_run(run_dir: Path) -> bool:

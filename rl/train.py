@@ -109,13 +109,27 @@ def check_memory(config: TrainConfig, state_dim: int, n_dofs: int) -> None:
 
 
 def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) -> Path:
-    """Train an agent as ``config`` says; returns the run folder (see :mod:`rl.run_folder` for its rules)."""
+    """Train an agent as ``config`` says; returns the run folder (see :mod:`rl.run_folder` for its rules).
+
+    The run folder is locked for the whole run (:class:`rl.run_folder.RunLock`): a second trainer on it
+    is refused."""
     beamline_name = Path(config.beamline).stem
     run_dir = Path(config.run_dir or f"runs/{beamline_name}-{config.agent}-{config.seed}")
-    saved_config = json.loads((run_dir / "config.json").read_text()) if resume else None
+    run_folder.check(run_dir, asdict(config), resume, overwrite, _saved_config(run_dir, resume))
+    with run_folder.RunLock(run_dir):
+        return _train(config, resume, overwrite, run_dir)
+
+
+def _saved_config(run_dir: Path, resume: bool) -> dict | None:
+    return json.loads((run_dir / "config.json").read_text()) if resume else None
+
+
+def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path) -> Path:
+    beamline_name = Path(config.beamline).stem
+    saved_config = _saved_config(run_dir, resume)
     # exploration may carry the spot past the sensor's edge; checked before anything is written
     camera = wider_camera(config) if config.camera_scale != 1.0 else None
-    run_folder.check(run_dir, asdict(config), resume, overwrite, saved_config)  # nothing written until resumed
+    run_folder.check(run_dir, asdict(config), resume, overwrite, saved_config)  # again, now that it is locked
     torch.manual_seed(config.seed)
     rng = np.random.default_rng(config.seed)
 

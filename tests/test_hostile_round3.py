@@ -218,3 +218,27 @@ def test_quick_transfer_fits_never_replace_the_shipped_ones(monkeypatch, capsys)
     before = shipped.read_bytes()
     assert main(["prepare", "--quick"]) == 2
     assert "would replace" in capsys.readouterr().err and shipped.read_bytes() == before
+
+
+def test_a_run_folder_is_locked_while_a_trainer_uses_it(tmp_path, capsys):
+    import os
+    import socket
+    import subprocess
+    import sys
+
+    from rl.run_folder import RunLock
+    from rl.train import main
+
+    run = tmp_path / "run"
+    holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        run.mkdir()
+        (run / "run.lock").write_text(f"{holder.pid} {socket.gethostname()}\n")
+        assert main(["--run-dir", str(run), "--total-steps", "32", "--overwrite"]) == 2
+        assert f"another rl.train (pid {holder.pid})" in capsys.readouterr().err
+    finally:
+        holder.kill()
+        holder.wait()
+    with RunLock(run):  # the holder is gone: a stale lock is taken over
+        assert (run / "run.lock").read_text().split()[0] == str(os.getpid())
+    assert "taking it over" in capsys.readouterr().err and not (run / "run.lock").exists()
