@@ -4,16 +4,22 @@ A checkpoint is a ``torch.save`` of one dict of plain data: tensors, strings, nu
 ``None`` and nested dicts, lists and tuples of them (numpy arrays are stored as tensors). Reading
 uses ``torch.load(weights_only=True)``, which refuses anything else: a ``.pt`` file crafted to run
 code when unpickled is rejected before any of it runs. Every file also carries the SHA-256 of its
-own content (:func:`content_digest`), checked on reading, so a file whose bytes were changed is
-refused instead of evaluated; weights that are not finite are refused too. Writes go to a temporary
+own content (:func:`content_digest`), checked on reading, so a file whose bytes were changed by accident
+(truncated, corrupted in transfer, edited by hand) is refused instead of evaluated; weights that are not
+finite, or complex, are refused too.
+
+What the digest does not do: it has no key, so it does not authenticate a file. Anyone can edit a
+checkpoint and recompute its digest; what protects against a hostile file is the weights-only reader,
+the checks of every field before use, and, for the shipped files, the SHA-256 of each file's bytes in
+``checkpoints/manifest.yaml`` (which a changed file no longer matches). Writes go to a temporary
 file in the same folder that is then renamed over the target, so a kill during a save never leaves
 a truncated checkpoint.
 
 Every checkpoint records the beamline it was made with (its physics hash, see
 :attr:`optics_twin.Beamline.sha256`); using it with another beamline is an error that names both.
 
-Checkpoints written before this format (without a digest) can be converted once, by someone who
-trusts the file, with ``python -m optics_twin.checkpoint_io upgrade OLD.pt NEW.pt``.
+Checkpoints written before this format (without a digest) can be converted once with
+``python -m optics_twin.checkpoint_io upgrade OLD.pt NEW.pt`` (read weights-only as well).
 """
 
 from __future__ import annotations
