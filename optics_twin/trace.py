@@ -173,11 +173,14 @@ def write_frame(beamline: Beamline, settings: dict[str, float], path: str, seed:
         raise BeamlineError(f"--frame {path}: give a .png, .tiff or .npy file")
 
 
-def sensitivity(beamline: Beamline, settings: dict[str, float]) -> dict:
-    """d state / d DOF (mm per mm, mm per degree) of every adjustable DOF, by autograd, at ``settings``."""
+def sensitivity(
+    beamline: Beamline, settings: dict[str, float], n_rays: int | None = None, seed: int | None = None
+) -> dict:
+    """d state / d DOF (mm per mm, mm per degree) of every adjustable DOF, by autograd, at ``settings``,
+    traced with ``n_rays`` rays (default the file's) drawn as ``seed`` says (default Sobol)."""
     offsets = beamline.offsets_from_settings(settings)
     dofs = torch.zeros(1, len(beamline.dofs), dtype=torch.float64, requires_grad=True)
-    stats = beamline.spot(dofs, offsets=offsets).stats
+    stats = beamline.spot(dofs, offsets=offsets, n_rays=n_rays, seed=seed).stats
     if not bool(stats.valid[0]):
         raise BeamlineError(f"{beamline.path}: the beam is lost at this configuration: no sensitivities")
     rows = [torch.autograd.grad(stats.state[0, c], dofs, retain_graph=c < 3)[0][0] for c in range(4)]
@@ -207,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         beamline = load(args.beamline)
         if args.sensitivity:
-            table = sensitivity(beamline, parse_settings(args.settings))
+            table = sensitivity(beamline, parse_settings(args.settings), n_rays=args.rays, seed=args.seed)
             if args.json:
                 print(json.dumps(table))
             else:

@@ -242,3 +242,13 @@ def test_a_run_folder_is_locked_while_a_trainer_uses_it(tmp_path, capsys):
     with RunLock(run):  # the holder is gone: a stale lock is taken over
         assert (run / "run.lock").read_text().split()[0] == str(os.getpid())
     assert "taking it over" in capsys.readouterr().err and not (run / "run.lock").exists()
+
+
+def test_sensitivity_traces_with_the_rays_and_seed_it_is_given():
+    from optics_twin.trace import sensitivity
+
+    beamline = optics_twin.load(REPO / "beamlines" / "system1.yaml")
+    full, few = sensitivity(beamline, {}), sensitivity(beamline, {}, n_rays=64, seed=3)
+    assert few == sensitivity(beamline, {}, n_rays=64, seed=3)  # same seed, same numbers
+    assert few["m1.tilt_y"]["a"] != full["m1.tilt_y"]["a"]  # the sizes depend on the rays
+    assert few["m1.tilt_y"]["cx"] == pytest.approx(full["m1.tilt_y"]["cx"], rel=1e-2)  # the centre hardly
