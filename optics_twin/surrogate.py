@@ -279,13 +279,29 @@ def fit(
     return checkpoint
 
 
-def _print_report(checkpoint: dict, file=None) -> None:
+def held_out_report(surrogate: Surrogate, where: str) -> dict:
+    """The held-out error of ``surrogate``, scored now on the held-out samples it carries (never the figures
+    it stores: a file could claim them); a network that predicts NaN or inf there is refused."""
+    held = surrogate.checkpoint.get("heldout")
+    if not isinstance(held, dict) or not {"dofs", "states", "valid"} <= set(held):
+        raise BeamlineError(f"{where}: the surrogate carries no held-out samples (heldout: dofs, states, valid)")
+    dofs, states = np.asarray(held["dofs"], float), np.asarray(held["states"], float)
+    valid = np.asarray(held["valid"], bool)
+    n, d = len(dofs), len(surrogate.dof_names)
+    if dofs.shape != (n, d) or states.shape != (n, 4) or valid.shape != (n,) or n == 0:
+        raise BeamlineError(f"{where}: held-out samples of shapes {dofs.shape}, {states.shape}, {valid.shape}")
+    if not (np.isfinite(dofs).all() and np.isfinite(states).all()):
+        raise BeamlineError(f"{where}: held-out samples hold NaN or inf")
+    predicted, predicted_valid = surrogate.predict(dofs)
+    if not np.isfinite(predicted).all():
+        raise BeamlineError(f"{where}: the network predicts NaN or inf on its held-out samples")
+    return error_report(predicted, predicted_valid, states, valid)
+
+
+def _print_report(checkpoint: dict, file=None, where: str = "<surrogate>") -> None:
     file = file or sys.stdout
-    report = checkpoint.get("report")
-    if not report:  # a checkpoint saved while training: score its held-out set now
-        held = checkpoint["heldout"]
-        predicted = Surrogate(checkpoint).predict(np.asarray(held["dofs"], float))
-        report = error_report(*predicted, np.asarray(held["states"], float), np.asarray(held["valid"], bool))
+    report = held_out_report(Surrogate(checkpoint), where)
+    if not checkpoint.get("report"):
         print(f"(saved while training, at epoch {checkpoint.get('interrupted_at_epoch', '?')})", file=file)
     source = checkpoint["source"]
     print(f"surrogate of {checkpoint['beamline_path']} ({checkpoint['beamline_name']}), source: {source}", file=file)
@@ -350,7 +366,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         if args.command == "report":
-            _print_report(load(args.checkpoint).checkpoint)
+            _print_report(load(args.checkpoint).checkpoint, where=args.checkpoint)
             return 0
         beamline = load_beamline(args.beamline)
         config = FitConfig(**{f: getattr(args, f) for f in asdict(FitConfig())})

@@ -252,3 +252,21 @@ def test_sensitivity_traces_with_the_rays_and_seed_it_is_given():
     assert few == sensitivity(beamline, {}, n_rays=64, seed=3)  # same seed, same numbers
     assert few["m1.tilt_y"]["a"] != full["m1.tilt_y"]["a"]  # the sizes depend on the rays
     assert few["m1.tilt_y"]["cx"] == pytest.approx(full["m1.tilt_y"]["cx"], rel=1e-2)  # the centre hardly
+
+
+def test_surrogate_report_scores_the_network_now_and_refuses_one_that_predicts_inf(tmp_path, capsys):
+    import torch
+
+    from optics_twin.checkpoint_io import read_checkpoint, save_checkpoint
+    from optics_twin.surrogate import FORMAT
+    from optics_twin.surrogate import main as surrogate
+
+    shipped = read_checkpoint(REPO / "checkpoints" / "surrogates" / "system1_twin.pt", FORMAT, "surrogate")
+    claims = dict(shipped, report={**shipped["report"], "wmae_mean": 0.0})  # a file that claims a perfect fit
+    save_checkpoint(tmp_path / "claims.pt", claims)
+    assert surrogate(["report", str(tmp_path / "claims.pt")]) == 0
+    assert "mean WMAE error (mm): 0.00404" in capsys.readouterr().out  # scored now, not read from the file
+    broken = dict(shipped, state_std=torch.full((4,), 1e38, dtype=torch.float64))
+    save_checkpoint(tmp_path / "inf.pt", broken)
+    assert surrogate(["report", str(tmp_path / "inf.pt")]) == 2
+    assert "NaN or inf" in capsys.readouterr().err
