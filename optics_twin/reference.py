@@ -34,6 +34,12 @@ def nominal_dof_values(beamline: Beamline) -> np.ndarray:
     """
     motor_zero = (beamline.spec.calibration or {}).get("motor_zero")
     if isinstance(motor_zero, dict) and all(d.name in motor_zero for d in beamline.dofs):
+        for d in beamline.dofs:
+            value = motor_zero[d.name]
+            if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
+                raise BeamlineError(
+                    f"{beamline.path}: calibration.motor_zero.{d.name}: {value!r} is not a finite number ({d.unit})"
+                )
         return np.array([float(motor_zero[d.name]) for d in beamline.dofs])
     return np.array([d.nominal for d in beamline.dofs])
 

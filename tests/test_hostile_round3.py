@@ -270,3 +270,25 @@ def test_surrogate_report_scores_the_network_now_and_refuses_one_that_predicts_i
     save_checkpoint(tmp_path / "inf.pt", broken)
     assert surrogate(["report", str(tmp_path / "inf.pt")]) == 2
     assert "NaN or inf" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "edit, says",
+    [("motor_zero", "calibration.motor_zero.m1.x"), ("split", "calibration.split.holdout")],
+)
+def test_a_hand_edited_calibration_block_is_one_line(edit, says, tmp_path, capsys):
+    import yaml
+
+    from optics_twin.calibrate.__main__ import main
+
+    raw = yaml.safe_load((REPO / "beamlines" / "system1_calibrated.yaml").read_text())
+    if edit == "motor_zero":
+        raw["calibration"]["motor_zero"] = {
+            d: "zero" for d in optics_twin.load(REPO / "beamlines" / "system1.yaml").dof_names
+        }
+    else:
+        raw["calibration"]["split"]["holdout"] = "ten percent"
+    path = tmp_path / "edited.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    code = main(["report", str(path), "--data", str(REPO / "data" / "reference" / "system1_zemax.npz")])
+    assert code == 2 and says in capsys.readouterr().err

@@ -162,8 +162,26 @@ def training_rows(beamline: Beamline, data: Dataset) -> tuple[np.ndarray, np.nda
             f"{beamline.path}: not calibrated on {data.path} (its calibration block names another data file "
             "or none), so which samples it was fitted on is unknown"
         )
-    s = c["split"]
-    return split(len(data.dofs), s["holdout"], s["seed"], s.get("max_samples"))
+    return split(len(data.dofs), *calibration_split(beamline))
+
+
+def calibration_split(beamline: Beamline) -> tuple[float, int, int | None]:
+    """``(holdout, seed, max_samples)`` of the split a calibrated file records, each checked (the file may
+    have been edited by hand): a wrong one is a :class:`BeamlineError` naming the field."""
+    s = (beamline.spec.calibration or {}).get("split")
+    where = f"{beamline.path}: calibration.split"
+    if not isinstance(s, dict):
+        raise BeamlineError(f"{where}: expected a mapping with holdout, seed and max_samples")
+    holdout, seed, max_samples = s.get("holdout"), s.get("seed"), s.get("max_samples")
+    if isinstance(holdout, bool) or not isinstance(holdout, int | float) or not 0.0 <= holdout < 1.0:
+        raise BeamlineError(f"{where}.holdout: {holdout!r} is not a fraction in [0, 1)")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise BeamlineError(f"{where}.seed: {seed!r} is not a non-negative integer")
+    if max_samples is not None and (
+        isinstance(max_samples, bool) or not isinstance(max_samples, int) or max_samples < 1
+    ):
+        raise BeamlineError(f"{where}.max_samples: {max_samples!r} is not a positive integer")
+    return float(holdout), seed, max_samples
 
 
 def refit_size_readout(beamline: Beamline, data: Dataset, command: str = "") -> tuple[dict, dict]:

@@ -18,6 +18,7 @@ from optics_twin.calibrate import (
     GROUPS,
     FitSettings,
     calibrate,
+    calibration_split,
     describe,
     predict,
     read_dataset,
@@ -104,8 +105,7 @@ def _report(args, target: str) -> int:
     note = "all samples"
     c = beamline.spec.calibration or {}
     if args.split == "held-out" and c.get("data", {}).get("sha256") == data.sha256:
-        s = c["split"]
-        _, held = split(len(data.dofs), s["holdout"], s["seed"], s.get("max_samples"))
+        _, held = split(len(data.dofs), *calibration_split(beamline))
         rows, note = held, f"the {len(held)} samples its calibration held out"
     elif args.split == "held-out":
         note = "all samples (this file was not calibrated on this dataset, so none of them were fitted)"
