@@ -88,12 +88,15 @@ def content_digest(payload: dict) -> str:
 
 
 def atomic_write(path: str | Path, write) -> None:
-    """Call ``write(tmp_path)`` then rename the temporary file over ``path`` (same folder, so the rename is atomic)."""
+    """Call ``write(tmp_path)``, flush it to disk, then rename the temporary file over ``path`` (same folder, so
+    the rename is atomic): a kill or a full disk leaves the previous file whole, never a truncated one."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
         write(tmp)
+        with open(tmp, "rb+") as handle:
+            os.fsync(handle.fileno())  # the bytes are on disk before the name points at them
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; a checkpoint is an ordinary file
@@ -101,6 +104,11 @@ def atomic_write(path: str | Path, write) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """:func:`atomic_write` of a text file (tables, reports, beamline files)."""
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text))
 
 
 def save_checkpoint(path: str | Path, payload: dict) -> dict:

@@ -28,7 +28,8 @@ import torch
 
 from optics_twin import cli
 from optics_twin.backends import make_backend
-from optics_twin.errors import OpticsTwinError, error_exit
+from optics_twin.checkpoint_io import atomic_write
+from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from rl.align import state_argument
 from rl.aligners.base import EpisodeResult, run_aligner
 from rl.aligners.policy import PolicyAligner, PolicyView
@@ -55,13 +56,24 @@ def run_episodes(agent, task: AlignmentTask, pairs, max_steps: int, epsilon: flo
 
 
 def write_episodes(path: str | Path, result: EvaluationResult) -> None:
-    with open(path, "w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(["episode", "success", "steps", "final_wmae_mm", "beam_lost"])
-        for i in range(len(result.success)):
-            writer.writerow(
-                [i, int(result.success[i]), int(result.steps[i]), f"{result.final_wmae[i]:.6f}", int(result.lost[i])]
-            )
+    """The per-episode CSV, written atomically (a full disk leaves no file cut mid-number)."""
+
+    def write(tmp):
+        with open(tmp, "w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(["episode", "success", "steps", "final_wmae_mm", "beam_lost"])
+            for i in range(len(result.success)):
+                writer.writerow(
+                    [
+                        i,
+                        int(result.success[i]),
+                        int(result.steps[i]),
+                        f"{result.final_wmae[i]:.6f}",
+                        int(result.lost[i]),
+                    ]
+                )
+
+    atomic_write(path, write)
 
 
 def build_parser() -> cli.Parser:
@@ -142,7 +154,10 @@ def main(argv: list[str] | None = None) -> int:
     label = environment_label(backend_name, surrogate)
     default = f".eval_{label}_eps{args.epsilon:g}_k{args.max_steps}_n{args.episodes}_seed{args.seed}.csv"
     out = Path(args.out) if args.out else default_episodes_file(Path(args.checkpoint), default)
-    write_episodes(out, result)
+    try:
+        write_episodes(out, result)
+    except OSError as error:  # a full disk, a read-only folder: the previous file (if any) is left whole
+        return error_exit(UsageError(f"{out}: cannot write the per-episode CSV ({error.strerror}); nothing written"))
     summary = {
         **result.summary(),
         "epsilon": args.epsilon,

@@ -292,3 +292,31 @@ def test_a_hand_edited_calibration_block_is_one_line(edit, says, tmp_path, capsy
     path.write_text(yaml.safe_dump(raw))
     code = main(["report", str(path), "--data", str(REPO / "data" / "reference" / "system1_zemax.npz")])
     assert code == 2 and says in capsys.readouterr().err
+
+
+def test_a_full_disk_leaves_the_previous_results_whole_and_says_so(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import resource, signal, sys\n"
+        "signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n"  # a write past the limit fails with EFBIG instead
+        "from rl.evaluate import main\n"
+        "resource.setrlimit(resource.RLIMIT_FSIZE, (3000, 3000))\n"  # as if the disk had 3 kB left
+        "sys.exit(main(sys.argv[1:]))\n"
+    )
+    previous = tmp_path / "episodes.csv"
+    previous.write_text("previous,results\n")
+    agent = REPO / "checkpoints" / "agents" / "system1_agent.pt"
+    done = subprocess.run(
+        [sys.executable, "-c", script, str(agent), "--episodes", "300", "--out", str(previous)],
+        cwd=REPO,
+        env={**os.environ, "OMP_NUM_THREADS": "1"},
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert done.returncode == 2 and "nothing written" in done.stderr, done.stderr[-500:]
+    assert previous.read_text() == "previous,results\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["episodes.csv"]  # no temporary file left behind

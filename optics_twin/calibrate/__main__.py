@@ -27,6 +27,7 @@ from optics_twin.calibrate import (
 )
 from optics_twin.calibrate.data import split
 from optics_twin.calibrate.errors import error_summary, format_summary
+from optics_twin.checkpoint_io import atomic_write_text
 from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.schema import BeamlineError
 
@@ -113,7 +114,7 @@ def _report(args, target: str) -> int:
     print(f"{target} on {args.data} ({data.convention} params), {note}:")
     print(format_summary("  error", summary))
     if args.json:
-        Path(args.json).write_text(json.dumps(summary, indent=2))
+        atomic_write_text(args.json, json.dumps(summary, indent=2))
     return 0
 
 
@@ -174,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     print(describe(result))
     print(f"calibrated in {result.raw['calibration']['seconds']:.0f} s; wrote {args.out}")
     if args.json:
-        Path(args.json).write_text(json.dumps(result.report, indent=2))
+        atomic_write_text(args.json, json.dumps(result.report, indent=2))
     return 0
 
 

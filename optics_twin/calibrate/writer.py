@@ -13,6 +13,7 @@ from pathlib import Path
 
 import yaml
 
+from optics_twin.checkpoint_io import atomic_write_text
 from optics_twin.schema import parse_beamline
 
 
@@ -45,4 +46,4 @@ def write_beamline(path: str | Path, raw: dict, header: str = "") -> None:
     """Validate ``raw`` as a beamline and write it to ``path`` (raises BeamlineError if it is not valid)."""
     text = dump_beamline(raw, header)
     parse_beamline(yaml.safe_load(text), str(path))  # what we write must read back as a valid beamline
-    Path(path).write_text(text)
+    atomic_write_text(path, text)  # a full disk or a kill leaves the previous file whole
