@@ -165,7 +165,16 @@ def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path) ->
             raise BeamlineError(f"{run_dir / 'last.pt'}: a policy-only export cannot resume training")
         try:
             agent.load_state_dict(saved["agent"])
-            buffer.load_state_dict(dict(np.load(run_dir / "buffer.npz", allow_pickle=False)))
+            stored = dict(np.load(run_dir / "buffer.npz", allow_pickle=False))
+            pair_id = str(stored.pop("pair_id")) if "pair_id" in stored else None
+            if saved.get("pair_id") and pair_id != saved["pair_id"]:
+                raise CheckpointError(
+                    f"--resume {run_dir}: last.pt and buffer.npz are from different saves (a run killed between "
+                    "writing the two?); the buffer does not belong to the agent, so the run cannot resume"
+                )
+            buffer.load_state_dict(stored)
+        except OpticsTwinError:
+            raise
         except (RuntimeError, ValueError, KeyError) as error:
             raise CheckpointError(
                 f"--resume {run_dir}: its checkpoint does not fit these options (network or buffer shape; "
@@ -190,7 +199,7 @@ def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path) ->
     def policy_state(obs):
         return view.features(obs["achieved_goal"], obs["observation"][:, 4:], start_norm)
 
-    def save(name: str, evaluation: dict) -> None:
+    def save(name: str, evaluation: dict, pair_id: str | None = None) -> None:
         extra = {
             "step": step,
             "episodes": episodes,
@@ -202,11 +211,16 @@ def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path) ->
             "buffer_position": buffer.position,
             "buffer_size": buffer.size,
         }
+        if pair_id:
+            extra["pair_id"] = pair_id
         checkpoints.save(run_dir / name, agent, asdict(config), beamline, extra)
 
     def save_resumable(evaluation: dict) -> None:
-        run_folder.save_buffer(run_dir / "buffer.npz", buffer.state_dict())
-        save("last.pt", evaluation)
+        # the buffer first, then the checkpoint, both carrying one id: a kill between the two writes leaves a
+        # pair that resume recognises as mismatched instead of resuming an agent with another save's buffer
+        pair_id = os.urandom(8).hex()
+        run_folder.save_buffer(run_dir / "buffer.npz", {**buffer.state_dict(), "pair_id": np.array(pair_id)})
+        save("last.pt", evaluation, pair_id)
 
     def evaluate() -> dict:
         tqdm.write(f"step {step}: evaluating on {len(eval_pairs[0])} fixed pairs ...")

@@ -320,3 +320,19 @@ def test_a_full_disk_leaves_the_previous_results_whole_and_says_so(tmp_path):
     assert done.returncode == 2 and "nothing written" in done.stderr, done.stderr[-500:]
     assert previous.read_text() == "previous,results\n"
     assert [p.name for p in tmp_path.iterdir()] == ["episodes.csv"]  # no temporary file left behind
+
+
+@pytest.mark.slow
+def test_a_kill_between_the_buffer_and_the_checkpoint_is_recognised_on_resume(tmp_path, capsys):
+    import shutil
+
+    from rl.train import main, train
+
+    run = tmp_path / "run"
+    train(tiny_train_config(run))
+    old_buffer = tmp_path / "buffer_then.npz"
+    shutil.copy(run / "buffer.npz", old_buffer)
+    assert main(["--resume", str(run), "--total-steps", "480"]) == 0  # a later save: new buffer and last.pt
+    shutil.copy(old_buffer, run / "buffer.npz")  # as if killed after writing an (older) buffer only
+    assert main(["--resume", str(run), "--total-steps", "640"]) == 2
+    assert "from different saves" in capsys.readouterr().err
