@@ -315,7 +315,7 @@ def read_yaml(path: str | Path, what: str = "beamline file") -> tuple[object, by
     path = Path(path)
     try:
         if not path.exists():
-            raise BeamlineError(f"{path}: cannot read the file (no such file)")
+            raise BeamlineError(f"{path}: cannot read the {what} (no such file)")
         if not path.is_file():
             raise BeamlineError(f"{path}: not a regular file (a {what} must be a YAML file)")
         size = path.stat().st_size
@@ -324,7 +324,7 @@ def read_yaml(path: str | Path, what: str = "beamline file") -> tuple[object, by
         with open(path, "rb") as handle:
             data = handle.read(MAX_FILE_BYTES + 1)
     except OSError as error:
-        raise BeamlineError(f"{path}: cannot read the file ({error.strerror})") from None
+        raise BeamlineError(f"{path}: cannot read the {what} ({error.strerror})") from None
     if len(data) > MAX_FILE_BYTES:
         raise BeamlineError(f"{path}: too large for a {what} (at most {MAX_FILE_BYTES} bytes)")
     try:
