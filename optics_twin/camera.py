@@ -123,7 +123,9 @@ class SpotFit:
     clipped: bool = False  # the spot reaches the sensor's edge: its moments are those of the part on it
 
 
-def fit_spot(image: np.ndarray, grid: Grid, min_signal: float, threshold_sigma: float = 4.0) -> SpotFit:
+def fit_spot(
+    image: np.ndarray, grid: Grid, min_signal: float, threshold_sigma: float = 4.0, saturation: float = FULL_SCALE
+) -> SpotFit:
     """The spot of a camera image by ISO 11146 second moments (see the module docstring).
 
     ``min_signal``: fewer background-subtracted counts than this is "no beam" (a camera reading
@@ -142,7 +144,7 @@ def fit_spot(image: np.ndarray, grid: Grid, min_signal: float, threshold_sigma: 
     edge = np.concatenate([smoothed[0], smoothed[-1], smoothed[:, 0], smoothed[:, -1]])
     smoothed_noise = float(1.4826 * np.median(np.abs(edge - np.median(edge)))) or 1e-12
     signal = np.where(smoothed > threshold_sigma * smoothed_noise, raw, 0.0)
-    saturated = bool((image >= FULL_SCALE).any())
+    saturated = bool((image >= saturation).any())  # a pixel at the ADC's full scale
     x, y = grid.centres()
     total = signal.sum()
     if total < min_signal:

@@ -119,7 +119,9 @@ class TwinCamera(Device):
             u, v = spot.result.u[0].numpy()[arrived], spot.result.v[0].numpy()[arrived]
             frame = render(u, v, self.grid, self.model, self.rng, launched=spot.launched)
             fraction = self.beamline.spec.detector.min_arrived_fraction  # the twin's own "beam lost" rule
-            fit = fit_spot(frame, self.grid, min_signal=fraction * self.model.full_signal())
+            fit = fit_spot(
+                frame, self.grid, min_signal=fraction * self.model.full_signal(), saturation=self.model.saturation
+            )
             state, beam, signal, saturated, clipped = fit.state, fit.beam, fit.signal, fit.saturated, fit.clipped
             self.image.put(frame)
         for name, value in zip(("cx", "cy", "a", "b"), state, strict=True):

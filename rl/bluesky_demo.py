@@ -18,6 +18,7 @@ on bad input.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 
 import numpy as np
@@ -51,6 +52,12 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--max-steps", type=cli.positive_int, default=10, help="moves (blop: queries) allowed")
     parser.add_argument("--camera", choices=["image", "exact"], default="image", help="image fit or traced spot")
     parser.add_argument("--noise", type=cli.float_range(0, 1000), default=1.0, help="camera noise, times the default")
+    parser.add_argument(
+        "--exposure",
+        type=cli.float_range(0, 10000, low_open=True),
+        default=None,
+        help="camera exposure, ms (default the camera model's 10 ms); a saturated reading stops the plan",
+    )
     parser.add_argument("--backlash", type=cli.nonnegative_float, default=0.0, help="motor backlash (mm or deg)")
     parser.add_argument("--quiet", action="store_true", help="print only the summary")
     return parser
@@ -135,6 +142,8 @@ def main(argv: list[str] | None = None) -> int:
 
         beamline = load(args.beamline)
         camera = CameraModel.default().scaled(args.noise)
+        if args.exposure is not None:
+            camera = dataclasses.replace(camera, exposure_ms=args.exposure)
         sim = SimulatedBeamline(beamline, camera, backlash=args.backlash, seed=args.seed, exact=args.camera == "exact")
         task = AlignmentTask(RaytraceBackend(beamline))
         starts, _, targets = evaluation_pairs(task, args.episodes, args.seed)  # as rl.evaluate draws them

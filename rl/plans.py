@@ -104,6 +104,12 @@ def align(
     def aligned(error: float, state) -> bool:
         return error <= epsilon and (tolerance is None or bool(tolerance.within(state, target)[0]))
 
+    def saturated() -> bool:  # a camera that reports saturation (the twin's does; an EPICS one may not)
+        signal = getattr(camera, "saturated", None)
+        return bool(signal.get()) if signal is not None and hasattr(signal, "get") else False
+
+    saturation_note = "the camera saturated: its spot sizes cannot be trusted; lower the exposure and rerun"
+
     @bpp.run_decorator(md=metadata)
     def inner():
         dofs = np.array([motors[n].position for n in names])  # the encoders' readback
@@ -114,6 +120,10 @@ def align(
             yield from _record(readout, 0, float("inf"), target, None, outcome["message"], devices)
             return
         error = float(wmae(state, target))
+        if saturated():
+            outcome["message"] = f"at the start, {saturation_note}"
+            yield from _record(readout, 0, error, target, None, outcome["message"], devices)
+            return
         yield from _record(readout, 0, error, target, None, "", devices)
         aligner.reset(task, dofs[None].copy(), state[None].copy(), target[None].copy())
         good = dofs.copy()
@@ -144,6 +154,10 @@ def align(
                 return
             good = dofs.copy()
             error = float(wmae(state, target))
+            if saturated():
+                outcome["message"] = f"at step {k}, {saturation_note}"
+                yield from _record(readout, k, error, target, _attention(aligner), outcome["message"], devices)
+                break
             yield from _record(readout, k, error, target, _attention(aligner), "", devices)
         outcome["wmae"] = error
         if outcome["message"]:  # stopped early, said why

@@ -247,3 +247,16 @@ def test_a_nan_action_stops_the_plan_where_it_was_measured():
     ).plan_result
     assert not result["success"] and "no finite move" in result["message"]
     assert {n: m.position for n, m in sim.motors.items()} == before
+
+
+def test_a_saturated_camera_is_never_called_aligned():
+    import dataclasses
+
+    bright = dataclasses.replace(CameraModel.default(), exposure_ms=2000.0)  # 200 x the default light
+    sim = SimulatedBeamline.from_yaml(SYSTEM1, camera=bright, seed=0)
+    sim.camera.trigger()
+    state, _ = sim.camera.state()
+    assert sim.camera.saturated.get() == 1
+    # even a target equal to the (saturated) reading itself, which a trusting plan would call aligned at once
+    result = RunEngine({}, call_returns_result=True)(align(Small(), sim.motors, sim.camera, state, 0.05, 3)).plan_result
+    assert not result["success"] and "saturated" in result["message"]
