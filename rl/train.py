@@ -115,18 +115,14 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
     is refused."""
     beamline_name = Path(config.beamline).stem
     run_dir = Path(config.run_dir or f"runs/{beamline_name}-{config.agent}-{config.seed}")
-    run_folder.check(run_dir, asdict(config), resume, overwrite, _saved_config(run_dir, resume))
+    saved_config = json.loads((run_dir / "config.json").read_text()) if resume else None
+    run_folder.check(run_dir, asdict(config), resume, overwrite, saved_config)
     with run_folder.RunLock(run_dir):
-        return _train(config, resume, overwrite, run_dir)
+        return _train(config, resume, overwrite, run_dir, saved_config)
 
 
-def _saved_config(run_dir: Path, resume: bool) -> dict | None:
-    return json.loads((run_dir / "config.json").read_text()) if resume else None
-
-
-def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path) -> Path:
+def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path, saved_config: dict | None) -> Path:
     beamline_name = Path(config.beamline).stem
-    saved_config = _saved_config(run_dir, resume)
     # exploration may carry the spot past the sensor's edge; checked before anything is written
     camera = wider_camera(config) if config.camera_scale != 1.0 else None
     run_folder.check(run_dir, asdict(config), resume, overwrite, saved_config)  # again, now that it is locked
