@@ -165,6 +165,8 @@ def fit_spot(
         cy = (w.sum(1) * y).sum() / total
         sxx = (w.sum(0) * (x - cx) ** 2).sum() / total
         syy = (w.sum(1) * (y - cy) ** 2).sum() / total
+        if not (sxx > 0 and syy > 0):  # a noise-dominated window: no width to measure, so no beam
+            return SpotFit(np.zeros(4), False, float(total), iteration, saturated)
         new = np.array([cx, cy, 2 * np.sqrt(sxx), 2 * np.sqrt(syy)])
         if state is not None and np.abs(new - state).max() < 1e-6:
             state = new

@@ -29,6 +29,7 @@ Units: motors in the DOF's unit (mm for x, y, z, degrees for tilts); the camera'
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 import torch
@@ -44,7 +45,7 @@ except ImportError as missing:  # the facility stack is an extra
     raise missing
 
 from optics_twin.beamline import Beamline, load
-from optics_twin.camera import CameraModel, Grid, fit_spot, render
+from optics_twin.camera import FULL_SCALE, CameraModel, Grid, fit_spot, render
 
 
 class TwinMotor(SoftPositioner):
@@ -74,6 +75,11 @@ class TwinMotor(SoftPositioner):
         self._commanded = float(position)
         super()._setup_move(position, status)
 
+    @property
+    def hints(self):
+        """The position is hinted: Bluesky's live table and plots show it."""
+        return {"fields": [self.name]}
+
     def _set_position(self, value, **kwargs):
         noise = self.readback_noise * self.rng.standard_normal() if self.readback_noise else 0.0
         super()._set_position(float(value) + noise, **kwargs)
@@ -90,9 +96,10 @@ class TwinCamera(Device):
     flux = Component(Signal, value=0.0, kind=Kind.normal)  # the fraction of launched rays on the sensor
     signal = Component(Signal, value=0.0, kind=Kind.normal)
     saturated = Component(Signal, value=0, kind=Kind.normal)
+    peak = Component(Signal, value=0.0, kind=Kind.normal)  # brightest pixel above background / full scale
     clipped = Component(Signal, value=0, kind=Kind.normal)
     image = Component(Signal, value=np.zeros((1, 1)), kind=Kind.omitted)
-    exposure_ms = Component(Signal, value=10.0, kind=Kind.config)
+    exposure_ms = Component(Signal, value=10.0, kind=Kind.config)  # settable: the next trigger uses it
 
     def __init__(self, *args, beamline: Beamline, motors: dict, model: CameraModel, rng=None, exact=False, **kwargs):
         super().__init__(*args, **kwargs)
@@ -113,16 +120,17 @@ class TwinCamera(Device):
             spot = self.beamline.spot(self.dofs()[None])
         if self.exact:
             state, beam = spot.stats.state[0].numpy(), bool(spot.stats.valid[0])
-            signal, saturated, clipped = float(spot.stats.arrived[0]), False, False
+            signal, saturated, clipped, peak = float(spot.stats.arrived[0]), False, False, float("nan")
         else:
+            model = replace(self.model, exposure_ms=float(self.exposure_ms.get()))
             arrived = spot.result.arrived[0].numpy()
             u, v = spot.result.u[0].numpy()[arrived], spot.result.v[0].numpy()[arrived]
-            frame = render(u, v, self.grid, self.model, self.rng, launched=spot.launched)
+            frame = render(u, v, self.grid, model, self.rng, launched=spot.launched)
             fraction = self.beamline.spec.detector.min_arrived_fraction  # the twin's own "beam lost" rule
-            fit = fit_spot(
-                frame, self.grid, min_signal=fraction * self.model.full_signal(), saturation=self.model.saturation
-            )
+            fit = fit_spot(frame, self.grid, min_signal=fraction * model.full_signal(), saturation=model.saturation)
             state, beam, signal, saturated, clipped = fit.state, fit.beam, fit.signal, fit.saturated, fit.clipped
+            full = model.saturation - model.background  # an ideal camera (no ADC) has no full scale
+            peak = (float(frame.max()) - model.background) / full if model.saturation <= FULL_SCALE else float("nan")
             self.image.put(frame)
         for name, value in zip(("cx", "cy", "a", "b"), state, strict=True):
             getattr(self, name).put(float(value) if beam else 0.0)
@@ -131,6 +139,7 @@ class TwinCamera(Device):
         self.signal.put(float(signal))
         self.saturated.put(int(saturated))
         self.clipped.put(int(clipped))
+        self.peak.put(peak)
         status.set_finished()
         return status
 

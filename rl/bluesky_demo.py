@@ -4,6 +4,7 @@
     python -m rl.bluesky_demo beamlines/system1.yaml --method gradient --seed 3
     python -m rl.bluesky_demo beamlines/system1.yaml --method blop --max-steps 30
     python -m rl.bluesky_demo beamlines/system1.yaml --agent CKPT --episodes 100 --camera exact   # = rl.evaluate
+    python -m rl.bluesky_demo beamlines/system1.yaml --method gradient --dry-run   # bluesky's summarize_plan
 
 Builds the simulated beamline from the YAML (:mod:`optics_twin.devices`: one motor per DOF, a camera
 imaging the spot), puts the motors at a seeded random start whose beam reaches the camera, draws a
@@ -12,8 +13,11 @@ reading. ``--camera image`` (default) fits the spot from a rendered camera image
 noise (``--noise`` scales it; 0 is a noiseless image); ``--camera exact`` reads the traced spot
 itself, so that ``--episodes N`` reproduces ``python -m rl.evaluate`` episode for episode.
 ``--method blop`` runs NSLS-II's Bayesian optimisation agent (blop, with Ax) on the same devices,
-from the start, as the baseline facilities use. Exit status 0 if every episode aligned, 1 if not, 2
-on bad input.
+from the start, as the baseline facilities use. The camera's exposure is brought into range before a
+frame is trusted (halved while saturated, doubled while dim, 0.01-1000 ms; ``--fixed-exposure`` turns
+that off). ``--dry-run`` prints bluesky's ``summarize_plan`` of the first episode: the moves the
+aligner would make on the model, from the nominal, with nothing moved. Exit status 0 if every episode
+aligned, 1 if not, 2 on bad input.
 """
 
 from __future__ import annotations
@@ -56,7 +60,15 @@ def build_parser() -> cli.Parser:
         "--exposure",
         type=cli.float_range(0, 10000, low_open=True),
         default=None,
-        help="camera exposure, ms (default the camera model's 10 ms); a saturated reading stops the plan",
+        help="camera exposure at the start, ms (default the camera model's 10 ms)",
+    )
+    parser.add_argument(
+        "--fixed-exposure",
+        action="store_true",
+        help="keep the exposure: a saturated frame then stops the plan (default: halve or double it into range)",
+    )
+    parser.add_argument(
+        "--dry-run", action="store_true", help="print summarize_plan's moves on the model; move nothing"
     )
     parser.add_argument("--backlash", type=cli.nonnegative_float, default=0.0, help="motor backlash (mm or deg)")
     parser.add_argument("--quiet", action="store_true", help="print only the summary")
@@ -138,6 +150,7 @@ def main(argv: list[str] | None = None) -> int:
         from bluesky import RunEngine
 
         from optics_twin.devices import SimulatedBeamline
+        from rl.hardware import AutoExposure
         from rl.plans import align
 
         beamline = load(args.beamline)
@@ -147,6 +160,15 @@ def main(argv: list[str] | None = None) -> int:
         sim = SimulatedBeamline(beamline, camera, backlash=args.backlash, seed=args.seed, exact=args.camera == "exact")
         task = AlignmentTask(RaytraceBackend(beamline))
         starts, _, targets = evaluation_pairs(task, args.episodes, args.seed)  # as rl.evaluate draws them
+        if args.dry_run:
+            if method == "blop":
+                raise BeamlineError("--dry-run shows the align plan's moves; blop's agent has no dry run here")
+            from bluesky.simulators import summarize_plan
+
+            aligner = make_aligner(method, beamline, args.agent)
+            print(f"dry run of {method} towards target {np.round(targets[0], 4).tolist()}, from the nominal:")
+            summarize_plan(align(aligner, sim.motors, sim.camera, targets[0], args.epsilon, args.max_steps))
+            return 0
         engine = RunEngine({}, call_returns_result=True)
         successes, steps = [], []
         for i in range(args.episodes):
@@ -159,8 +181,10 @@ def main(argv: list[str] | None = None) -> int:
                     print(f"episode {i}: blop best WMAE {best:.4f} mm after {args.max_steps} queries")
                 continue
             aligner = make_aligner(method, beamline, args.agent)
+            fixed = args.fixed_exposure or args.camera == "exact"  # the exact camera has no exposure to set
+            control = None if fixed else AutoExposure(sim.camera.exposure_ms, low=0.01, high=1000.0)
             outcome = engine(
-                align(aligner, sim.motors, sim.camera, targets[i], args.epsilon, args.max_steps),
+                align(aligner, sim.motors, sim.camera, targets[i], args.epsilon, args.max_steps, exposure=control),
                 printer(args.quiet),
             ).plan_result
             successes.append(bool(outcome["success"]))

@@ -8,12 +8,21 @@
 
 The plan reads the camera, asks the aligner for the next move, keeps it inside the motors' soft limits
 and a per-step travel cap, moves (the motors settle), reads again, and stops when the WMAE to the
-target is within epsilon or the steps are spent. When the camera sees no beam it moves back to the
-last position where it did and stops, with a message. Every reading is one event of one run with
-the motor positions, the camera's spot, and an ``aligner`` device holding the step, the target, the
-WMAE and (for the attention actor) the attention weights; the start document says which aligner,
-target, epsilon and limits were used. The same plan runs on the twin's simulated devices and, with
-the devices swapped for a facility's (docs/beamline-use.md), on the machine.
+target is within epsilon (and the tolerance, if given) or the steps are spent. When the camera sees no
+beam it moves back to the last position where it did and stops, with a message; a saturated frame is
+never trusted (with ``exposure=AutoExposure(...)`` the plan first halves the exposure until it is not).
+
+Every device is reached through Bluesky messages (``trigger``, ``read``, ``rd``, ``set``), so the
+devices are any ophyd or ophyd-async ones that meet :mod:`rl.hardware`'s contract (axes with units and
+zeros, a spot from named fields or an image); the twin's (:mod:`optics_twin.devices`) are one
+implementation. Every reading is one event of one run with the motor positions (hinted, so the live
+table shows them), the camera's spot, and an ``aligner`` device holding the step, the target, the WMAE,
+the attention weights (for the attention actor) and a message; every document is JSON. The start
+document says which aligner, target, epsilon, limits, motors, units and zeros were used.
+
+Dry run: ``bluesky.simulators.summarize_plan(align(..., beamline=model))`` answers no message, so the
+plan reads the model's spot at the commanded positions instead (from the nominal) and the summary
+lists every move the aligner would make on the model (``python -m rl.bluesky_demo ... --dry-run``).
 """
 
 from __future__ import annotations
@@ -30,7 +39,9 @@ except ImportError as missing:  # the facility stack is an extra
     require("bluesky", "rl.plans")
     raise missing
 
+from optics_twin.errors import UsageError
 from rl.env import wmae
+from rl.hardware import AutoExposure, FieldSpot, ImageSpot, SpotReading, as_axes
 
 
 class AlignerReadout(Device):
@@ -38,8 +49,8 @@ class AlignerReadout(Device):
 
     step = Component(Signal, value=0, kind=Kind.hinted)
     wmae = Component(Signal, value=float("nan"), kind=Kind.hinted)
-    target = Component(Signal, value=np.zeros(4), kind=Kind.normal)
-    attention = Component(Signal, value=np.zeros(1), kind=Kind.normal)
+    target = Component(Signal, value=[0.0] * 4, kind=Kind.normal)
+    attention = Component(Signal, value=[0.0], kind=Kind.normal)
     message = Component(Signal, value="", kind=Kind.normal)
 
 
@@ -68,27 +79,40 @@ def align(
     readout: AlignerReadout | None = None,
     md: dict | None = None,
     tolerance=None,
+    *,
+    beamline=None,
+    exposure: AutoExposure | None = None,
 ):
     """The alignment plan (see the module docstring).
 
     Args:
         aligner: an :class:`rl.aligners.Aligner` (its ``propose`` returns actions in [-1, 1] per DOF).
-        motors: DOF name -> positioner, in the beamline's DOF order; camera: a
-            :class:`~optics_twin.devices.TwinCamera` or anything with the same readings.
+        motors: DOF name -> :class:`rl.hardware.Axis` (a device with its unit, zero and sign) or a bare
+            settable device in the DOF's unit (mm or degrees from nominal), in the beamline's DOF order.
+        camera: a :class:`rl.hardware.FieldSpot` or :class:`rl.hardware.ImageSpot`, or a detector whose
+            reading has ``cx``, ``cy``, ``a``, ``b`` fields in mm (the twin's ``TwinCamera``).
         target: ``[cx, cy, a, b]`` mm. epsilon: success threshold on WMAE, mm. tolerance: an
             :class:`rl.tolerance.Tolerance` also required, per quantity (the message says what is out).
         travel_cap: largest move of any motor per step, as a fraction of its step size (default 1).
+        beamline: the model the aligner was made for (its DOFs, ranges and steps; the dry run's
+            predictions); default ``camera.beamline`` where the camera has one.
+        exposure: an :class:`rl.hardware.AutoExposure` to bring saturated or dim frames into range.
     Returns (through ``yield from``): a dict with ``success``, ``steps``, ``wmae`` and ``message``.
     """
-    beamline = camera.beamline
+    spot = camera if isinstance(camera, FieldSpot | ImageSpot) else FieldSpot(camera)
+    beamline = beamline if beamline is not None else getattr(spot.detector, "beamline", None)
+    if beamline is None:
+        raise UsageError(
+            "align needs the beamline the aligner was made for: pass beamline=optics_twin.load(FILE) "
+            f"(the camera {getattr(spot.detector, 'name', spot.detector)!r} does not carry one)"
+        )
     names = beamline.dof_names
-    if list(motors) != names:
-        raise ValueError(f"motors must be the beamline's DOFs in order: {names}")
+    axes = as_axes(beamline, motors)
+    dof_of = dict(zip(names, beamline.dofs, strict=True))
     task = _PlanTask(beamline)
     readout = readout or AlignerReadout(name="aligner")
     target = np.asarray(target, float)
     cap = (travel_cap if travel_cap is not None else 1.0) * task.steps_per_action
-    devices = [camera, *motors.values(), readout]
     metadata = {
         "plan_name": "align",
         "aligner": getattr(aligner, "name", type(aligner).__name__),
@@ -97,34 +121,81 @@ def align(
         "max_steps": max_steps,
         "travel_cap": cap.tolist(),
         "dof_names": names,
+        # in dof_names' order (a start document's keys may not hold the DOFs' dots)
+        "motors": [getattr(a.device, "name", str(a.device)) for a in axes.values()],
+        "motor_units": [a.unit or dof_of[n].unit for n, a in axes.items()],
+        "motor_zeros": [a.zero for a in axes.values()],
+        "hints": {"dimensions": [(["aligner_step"], "primary")]},
         **(md or {}),
     }
     outcome = {"success": False, "steps": 0, "wmae": float("inf"), "message": ""}
+    devices = [spot.detector, *(a.device for a in axes.values()), readout]
 
     def aligned(error: float, state) -> bool:
         return error <= epsilon and (tolerance is None or bool(tolerance.within(state, target)[0]))
 
-    def saturated() -> bool:  # a camera that reports saturation (the twin's does; an EPICS one may not)
-        signal = getattr(camera, "saturated", None)
-        return bool(signal.get()) if signal is not None and hasattr(signal, "get") else False
+    def where(commanded):
+        """(plan) The DOF offsets the encoders read (the commanded ones in a dry run)."""
+        offsets = []
+        for name, wanted in zip(names, commanded, strict=True):
+            position = yield from bps.rd(axes[name].device, default_value=None)
+            offsets.append(wanted if position is None else axes[name].to_offset(dof_of[name], float(position)))
+        return np.array(offsets, float)
+
+    def move(offsets):
+        args = [
+            x for n, o in zip(names, offsets, strict=True) for x in (axes[n].device, axes[n].to_device(dof_of[n], o))
+        ]
+        yield from bps.mv(*args)
+
+    def measure(dofs, at_start: bool):
+        """(plan) Trigger and read the spot, bringing the exposure into range first; returns the reading
+        (the model's prediction where no device answers: a dry run) and notes on exposure changes."""
+        changes: list[tuple[float, float, str]] = []
+
+        def notes():  # one note for all the changes of this frame: first -> last exposure, and why
+            if not changes:
+                return []
+            why = ", ".join(dict.fromkeys(c[2] for c in changes))
+            count = f", {len(changes)} changes" if len(changes) > 1 else ""
+            return [f"exposure {changes[0][0]:g} -> {changes[-1][1]:g} {exposure.unit} ({why}{count})"]
+
+        for _ in range((exposure.max_changes if exposure else 0) + 1):
+            yield from bps.trigger(spot.detector, wait=True)
+            reading = yield from spot.read()
+            if reading is None:  # bluesky's simulators answer no message: the model stands in
+                state, valid = beamline.state(np.asarray(dofs, float)[None])
+                return SpotReading(np.asarray(state[0], float), bool(valid[0])), ["dry run: the model's spot"]
+            if exposure is None:
+                return reading, notes()
+            current = yield from bps.rd(exposure.signal, default_value=None)
+            change = None if current is None else exposure.next(float(current), reading, at_start)
+            if change is None:
+                return reading, notes()
+            yield from bps.mv(exposure.signal, change[0])
+            changes.append((float(current), change[0], change[1]))
+        return reading, notes()
+
+    def trusted(reading: SpotReading) -> bool:
+        return not reading.saturated
 
     saturation_note = "the camera saturated: its spot sizes cannot be trusted; lower the exposure and rerun"
 
     @bpp.run_decorator(md=metadata)
     def inner():
-        dofs = np.array([motors[n].position for n in names])  # the encoders' readback
-        yield from bps.trigger(camera, wait=True)
-        state, beam = camera.state()
+        dofs = yield from where(np.zeros(len(names)))
+        reading, notes = yield from measure(dofs, at_start=True)
+        state, beam = reading.state, reading.beam
         if not beam:
             outcome["message"] = "no beam on the camera at the start: nothing to align"
-            yield from _record(readout, 0, float("inf"), target, None, outcome["message"], devices)
+            yield from _record(readout, 0, float("inf"), target, None, _join(notes, outcome["message"]), devices)
             return
         error = float(wmae(state, target))
-        if saturated():
+        if not trusted(reading):
             outcome["message"] = f"at the start, {saturation_note}"
-            yield from _record(readout, 0, error, target, None, outcome["message"], devices)
+            yield from _record(readout, 0, error, target, None, _join(notes, outcome["message"]), devices)
             return
-        yield from _record(readout, 0, error, target, None, "", devices)
+        yield from _record(readout, 0, error, target, None, _join(notes, ""), devices)
         aligner.reset(task, dofs[None].copy(), state[None].copy(), target[None].copy())
         good = dofs.copy()
         active = np.ones(1, bool)
@@ -138,27 +209,29 @@ def align(
                 break
             wanted = np.clip(dofs + np.clip(actions * task.steps_per_action, -cap, cap), task.low, task.high)
             try:
-                yield from bps.mv(*[arg for n, value in zip(names, wanted, strict=True) for arg in (motors[n], value)])
-                dofs = np.array([motors[n].position for n in names])
-                yield from bps.trigger(camera, wait=True)
-                state, beam = camera.state()
+                yield from move(wanted)
+                dofs = yield from where(wanted)
+                reading, notes = yield from measure(dofs, at_start=False)
+                state, beam = reading.state, reading.beam
             except Exception:  # a motor or the camera failed mid-step: put back what moved, then fail the run
-                yield from _return_to(motors, names, good)
+                yield from _return_to(axes, dof_of, names, good)
                 raise
             outcome["steps"] = k
             aligner.observe(active, dofs[None].copy(), state[None].copy(), np.array([beam]))
             if not beam:
                 outcome["message"] = f"beam lost at step {k}: moved back to the last position where it was seen"
-                yield from _record(readout, k, float("inf"), target, _attention(aligner), outcome["message"], devices)
-                yield from bps.mv(*[arg for n, value in zip(names, good, strict=True) for arg in (motors[n], value)])
+                message = _join(notes, outcome["message"])
+                yield from _record(readout, k, float("inf"), target, _attention(aligner), message, devices)
+                yield from move(good)
                 return
             good = dofs.copy()
             error = float(wmae(state, target))
-            if saturated():
+            if not trusted(reading):
                 outcome["message"] = f"at step {k}, {saturation_note}"
-                yield from _record(readout, k, error, target, _attention(aligner), outcome["message"], devices)
+                message = _join(notes, outcome["message"])
+                yield from _record(readout, k, error, target, _attention(aligner), message, devices)
                 break
-            yield from _record(readout, k, error, target, _attention(aligner), "", devices)
+            yield from _record(readout, k, error, target, _attention(aligner), _join(notes, ""), devices)
         outcome["wmae"] = error
         if outcome["message"]:  # stopped early, said why
             return
@@ -174,14 +247,19 @@ def align(
     return outcome
 
 
-def _return_to(motors: dict, names, positions):
-    """Move every motor that is not at its last measured position back there; one that fails stays."""
-    for name, position in zip(names, positions, strict=True):
-        motor = motors[name]
+def _join(notes: list[str], message: str) -> str:
+    return "; ".join([*notes, message] if message else notes)
+
+
+def _return_to(axes: dict, dof_of: dict, names, offsets):
+    """Move every device that is not at its last measured position back there; one that fails stays."""
+    for name, offset in zip(names, offsets, strict=True):
+        axis, dof = axes[name], dof_of[name]
         try:
-            if not np.isclose(motor.position, position):
-                yield from bps.mv(motor, position)
-        except Exception:  # noqa: BLE001  (the motor that failed: the others still go back)
+            position = yield from bps.rd(axis.device, default_value=None)
+            if position is None or not np.isclose(axis.to_offset(dof, float(position)), offset):
+                yield from bps.mv(axis.device, axis.to_device(dof, offset))
+        except Exception:  # noqa: BLE001  (the device that failed: the others still go back)
             continue
 
 
@@ -193,8 +271,8 @@ def _attention(aligner):
 def _record(readout, step, error, target, attention, message, devices):
     readout.step.put(step)
     readout.wmae.put(error)
-    readout.target.put(np.asarray(target, float))
-    readout.attention.put(np.zeros(1) if attention is None else np.asarray(attention, float))
+    readout.target.put(np.asarray(target, float).tolist())  # lists: every document is JSON
+    readout.attention.put([0.0] if attention is None else np.asarray(attention, float).ravel().tolist())
     readout.message.put(message)
     yield from bps.create(name="primary")
     for device in devices:

@@ -2,6 +2,8 @@
 and the alignment plan in a RunEngine (documents, soft limits and travel cap, beam-lost recovery, and
 the same episodes as rl.evaluate). No network, no EPICS."""
 
+import json
+
 import numpy as np
 import pytest
 from bluesky import RunEngine
@@ -115,6 +117,10 @@ def test_plan_records_every_step_and_honours_limits_and_travel_cap():
     assert {"camera_cx", "camera_b", "camera_beam", "m1_x", "aligner_wmae", "aligner_step", "aligner_target"} <= set(
         events[0]
     )
+    for _, doc in documents:  # every document is JSON (numpy arrays in the aligner's fields were not)
+        json.dumps(doc)
+    descriptor = next(d for n, d in documents if n == "descriptor")
+    assert descriptor["hints"]["m1_x"] == {"fields": ["m1_x"]}  # the live table shows the motors
     steps = sim.beamline.dof_steps
     for motor in sim.motors.values():
         low, high = motor.limits
