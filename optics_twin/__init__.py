@@ -17,7 +17,16 @@ except PackageNotFoundError:  # imported from a source tree that was never insta
 
 
 def _register_environments() -> None:
-    """Make ``gymnasium.make("optics_twin/BeamlineAlign-v0", beamline=...)`` work after ``import optics_twin``."""
+    """Make ``gymnasium.make("optics_twin/BeamlineAlign-v0", beamline=...)`` work after ``import optics_twin``,
+    and ``gymnasium.make("optics_twin:optics_twin/BeamlineAlign-v0", ...)`` without it (gymnasium imports
+    the module named before the colon; gymnasium 1.x has no plugin entry points to do it otherwise).
+
+    ``gymnasium.make`` returns the environment itself, with no wrappers: gymnasium 1.x wrappers do not
+    forward ``compute_reward``, which goal-conditioned learners (SB3's HER, its ``check_env``) call on the
+    env they are given. The environment checks its own call order (step before reset is an error) and is
+    checked against gymnasium's and SB3's checkers in the tests; its episodes end (truncate) after the
+    task's ``max_steps``.
+    """
     import gymnasium
 
     if "optics_twin/BeamlineAlign-v0" not in gymnasium.registry:
@@ -25,6 +34,8 @@ def _register_environments() -> None:
             id="optics_twin/BeamlineAlign-v0",
             entry_point="rl.env:BeamlineAlign",
             vector_entry_point="rl.env:BeamlineAlignVector",
+            order_enforce=False,
+            disable_env_checker=True,
         )
 
 

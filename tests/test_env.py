@@ -32,6 +32,28 @@ def test_gymnasium_and_sb3_checkers_pass_without_warnings():
 def test_registered_id_makes_the_env():
     made = gym.make("optics_twin/BeamlineAlign-v0", beamline=SYSTEM1, backend="raytrace")
     assert isinstance(made.unwrapped, BeamlineAlign)
+    with pytest.raises(RuntimeError, match="reset"):  # no OrderEnforcing wrapper: the env checks itself
+        gym.make("optics_twin/BeamlineAlign-v0", beamline=SYSTEM1).step(np.zeros(12, np.float32))
+
+
+@pytest.mark.slow
+def test_gym_make_without_an_import_passes_sb3s_check_env():
+    """In a fresh interpreter (nothing imported): gymnasium imports optics_twin from the id's module part, and
+    the made env is one SB3's check_env accepts (it calls compute_reward on what it is given)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import warnings, gymnasium as gym\n"
+        "from stable_baselines3.common.env_checker import check_env\n"
+        f"env = gym.make('optics_twin:optics_twin/BeamlineAlign-v0', beamline={SYSTEM1!r})\n"
+        "warnings.simplefilter('error')\n"
+        "check_env(env, warn=True)\n"
+        "print(type(env).__name__)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, cwd=REPO)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip().splitlines()[-1] == "BeamlineAlign"  # (SB3 first prints that it found a GoalEnv)
 
 
 def test_spaces_are_float32_finite_and_sized_by_the_beamline(env):
