@@ -28,6 +28,11 @@ from scipy.ndimage import gaussian_filter
 
 DETECTION_BLUR_PX = 2.0  # Gaussian sigma (pixels) of the copy the spot is found on
 FULL_SCALE = 4095  # 12-bit
+IMAGE_RAYS = 2**16
+"""Rays traced for a rendered frame (the file's ``rays``, often 1 024, draw a frame of blurred dots): at the
+default camera each ray then carries ~30 photo-electrons and a spot of system1's size spreads ~30 rays over
+each pixel before the point spread, so the frame's grain is the shot noise's, as a camera's is. 2^16 rays
+trace in ~25 ms on the 2-core CPU (system1, system2, kb_synchrotron)."""
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,8 @@ facility's EPICS motors and area detectors have mature ophyd classes (``EpicsMot
   limits from the DOF's range, a settle time, optional backlash (a reversal loses ``backlash`` of
   travel: the optic lags the command by half of it against the direction of the last move) and
   optional readback noise (the encoder's reading jitters; the optic does not).
-* :class:`TwinCamera`: on ``trigger()`` it traces the optics where the motors really put them, renders
+* :class:`TwinCamera`: on ``trigger()`` it traces the optics where the motors really put them (with
+  :data:`~optics_twin.camera.IMAGE_RAYS` rays, so that the frame looks like a camera's), renders
   the hits on the detector's pixel grid with a :class:`~optics_twin.camera.CameraModel` and fits the
   spot (:func:`~optics_twin.camera.fit_spot`); it reads ``cx``, ``cy``, ``a``, ``b`` (mm), ``beam``
   (1 or 0), the flux (the fraction of launched rays on the sensor: what slits trade), the signal,
@@ -45,7 +46,7 @@ except ImportError as missing:  # the facility stack is an extra
     raise missing
 
 from optics_twin.beamline import Beamline, load
-from optics_twin.camera import FULL_SCALE, CameraModel, Grid, fit_spot, render
+from optics_twin.camera import FULL_SCALE, IMAGE_RAYS, CameraModel, Grid, fit_spot, render
 
 
 class TwinMotor(SoftPositioner):
@@ -101,9 +102,20 @@ class TwinCamera(Device):
     image = Component(Signal, value=np.zeros((1, 1)), kind=Kind.omitted)
     exposure_ms = Component(Signal, value=10.0, kind=Kind.config)  # settable: the next trigger uses it
 
-    def __init__(self, *args, beamline: Beamline, motors: dict, model: CameraModel, rng=None, exact=False, **kwargs):
+    def __init__(
+        self,
+        *args,
+        beamline: Beamline,
+        motors: dict,
+        model: CameraModel,
+        rng=None,
+        exact=False,
+        image_rays: int = IMAGE_RAYS,
+        **kwargs,
+    ):
         super().__init__(*args, **kwargs)
         self.beamline, self.motors, self.model = beamline, motors, model
+        self.image_rays = int(image_rays)  # rays traced for a rendered frame (the exact reading: the file's)
         self.rng = rng or np.random.default_rng()
         self.exact = exact  # report the ray-hit state itself (no image): the twin's own reading
         nx, ny = beamline.spec.detector.pixels or (1000, 1000)
@@ -117,7 +129,7 @@ class TwinCamera(Device):
     def trigger(self):
         status = DeviceStatus(self)
         with torch.no_grad():
-            spot = self.beamline.spot(self.dofs()[None])
+            spot = self.beamline.spot(self.dofs()[None], n_rays=None if self.exact else self.image_rays)
         if self.exact:
             state, beam = spot.stats.state[0].numpy(), bool(spot.stats.valid[0])
             signal, saturated, clipped, peak = float(spot.stats.arrived[0]), False, False, float("nan")

@@ -25,6 +25,7 @@ import torch
 
 from optics_twin import cli
 from optics_twin.beamline import Beamline, load
+from optics_twin.camera import IMAGE_RAYS
 from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from optics_twin.schema import MAX_RAYS, BeamlineError
 
@@ -100,14 +101,9 @@ def _print_table(report: dict) -> None:
             why = ", ".join(f"{n} {reason}" for reason, n in report.get("lost_why", {}).get(name, {}).items())
             table.add_row(escape(f"lost at {name}"), escape(f"{count} ({why})" if why else str(count)), "rays")
     sensor = report["sensor"]
-    if sensor["lit_side"] and not sensor["facing"]:
-        table.add_row("light arrives", f"on the sensor's {sensor['lit_side']} side", "")
+    if sensor["lit_side"] and not sensor["facing"]:  # a two-sided detector: which side the light reached
+        table.add_row("light arrives", f"on the sensor's {sensor['lit_side']} side (no 'facing': both count)", "")
     console.print(table)
-    if sensor["lit_side"] and not sensor["facing"]:
-        console.print(
-            f"the detector has no 'facing': light counts from either side; write 'facing: {sensor['lit_side']}' "
-            "under detector: to make it a one-sided camera"
-        )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -144,15 +140,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def write_frame(beamline: Beamline, settings: dict[str, float], path: str, seed: int | None = None) -> None:
-    """The camera image of this configuration (optics_twin.camera, default noise) as PNG, TIFF or .npy."""
+def write_frame(
+    beamline: Beamline, settings: dict[str, float], path: str, seed: int | None = None, n_rays: int | None = None
+) -> None:
+    """The camera image of this configuration (optics_twin.camera, default noise) as PNG, TIFF or .npy, traced
+    with ``n_rays`` rays (default :data:`~optics_twin.camera.IMAGE_RAYS`: a smooth frame, not the file's dots)."""
     import numpy as np
 
     from optics_twin.camera import CameraModel, Grid, render
 
     if not beamline.spec.detector.pixels:
         raise BeamlineError(f"{beamline.path}: detector, field 'pixels': needed for a camera frame")
-    spot = beamline.spot(offsets=beamline.offsets_from_settings(settings))
+    spot = beamline.spot(offsets=beamline.offsets_from_settings(settings), n_rays=n_rays or IMAGE_RAYS, seed=seed)
     arrived = spot.result.arrived[0].numpy()
     grid = Grid(beamline.detector.width, beamline.detector.height, *beamline.spec.detector.pixels)
     image = render(
@@ -241,8 +240,9 @@ def main(argv: list[str] | None = None) -> int:
             if args.save:
                 print(f"wrote the Rerun recording {args.save} (open it with: rerun {args.save})", file=sys.stderr)
         if args.frame:
-            write_frame(beamline, parse_settings(args.settings), args.frame, args.seed)
-            print(f"wrote the camera frame {args.frame}", file=sys.stderr)
+            write_frame(beamline, parse_settings(args.settings), args.frame, args.seed, args.rays)
+            rays = args.rays or IMAGE_RAYS
+            print(f"wrote the camera frame {args.frame} ({rays} rays, default camera noise)", file=sys.stderr)
     except OpticsTwinError as error:
         return error_exit(error)
     if args.json:

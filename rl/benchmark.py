@@ -140,10 +140,12 @@ def markdown_table(rows: list[dict], paper: dict, title: str) -> str:
     max_ks = sorted({r["max_k"] for r in rows})
     columns = [(e, k) for e in EPSILONS for k in max_ks]
     header = "| method | " + " | ".join(f"eps {e}, max(k) {k}" for e, k in columns) + " |"
+    # one seed has no spread to print: "±0.000" beside the paper's 500 x 3 would read as a measured one
+    what = "mean ± std over seeds" if max(int(r["seeds"]) for r in rows) > 1 else "one seed, no spread"
     lines = [
         f"### {title}",
         "",
-        "coverage / avg(k) (ours, mean ± std over seeds; paper's below in italics where known)",
+        f"coverage / avg(k) (ours, {what}; paper's below in italics where known)",
         "",
         header,
         "|---|" + "---|" * len(columns),
@@ -154,7 +156,8 @@ def markdown_table(rows: list[dict], paper: dict, title: str) -> str:
         cells = []
         for e, k in columns:
             r = by_key[(method, e, k)]
-            cell = f"{r['coverage']:.3f}±{r['coverage_std']:.3f} / {r['avg_k']:.2f}"
+            spread = f"±{r['coverage_std']:.3f}" if r["seeds"] > 1 else ""
+            cell = f"{r['coverage']:.3f}{spread} / {r['avg_k']:.2f}"
             if (paper_name(method), e, k) in paper:
                 pc, pk = paper[(paper_name(method), e, k)]
                 cell += f"<br>*paper {pc:.3f} / {pk:.2f}*"

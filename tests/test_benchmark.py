@@ -145,3 +145,19 @@ def test_a_perturbed_machine_is_benchmarked_against_its_calibrated_file(tmp_path
     assert "--perturb: the perturbed machine is a traced one" in capsys.readouterr().err
     assert benchmark_main([*argv, "--perturb", str(tmp_path / "absent.yaml"), "--out", str(tmp_path / "x")]) == 2
     assert "absent.yaml: cannot read the randomisation spec" in capsys.readouterr().err
+
+
+def test_a_one_seed_table_prints_no_spread_and_a_three_seed_one_does():
+    import numpy as np
+
+    from rl.benchmark import markdown_table, summarise
+
+    rng = np.random.default_rng(0)
+
+    def run():
+        return np.minimum.accumulate(rng.uniform(0, 0.3, (20, 51)), axis=1), 1 + np.arange(51)
+
+    one = markdown_table(summarise({"OURS": [run()]}), {}, "one")
+    three = markdown_table(summarise({"OURS": [run(), run(), run()]}), {}, "three")
+    assert "±" not in one and "one seed, no spread" in one
+    assert three.count("±") >= 4 and "mean ± std over seeds" in three

@@ -23,3 +23,31 @@ def test_a_copied_agent_says_which_option_finds_its_beamline(tmp_path, monkeypat
     assert evaluate([str(copy), "--episodes", "3"]) == 2
     assert "pass --beamline" in capsys.readouterr().err
     assert evaluate([str(copy), "--episodes", "3", "--beamline", str(REPO / "beamlines" / "system1.yaml")]) == 0
+
+
+def test_every_committed_beamline_traces_without_a_hint(capsys):
+    from optics_twin.trace import main as trace
+
+    for path in sorted((REPO / "beamlines").glob("*.yaml")):
+        if path.stem.startswith("randomization"):
+            continue  # randomisation specs, not beamlines
+        assert trace([str(path)]) == 0, path.name
+        captured = capsys.readouterr()
+        assert captured.err == "", (path.name, captured.err)
+        assert "write '" not in captured.out and "hint" not in captured.out.lower(), path.name
+
+
+def test_the_camera_frame_says_where_it_went_and_is_smooth(tmp_path, capsys):
+    import numpy as np
+
+    from optics_twin.trace import main as trace
+
+    frame = tmp_path / "frame.npy"
+    assert trace([str(REPO / "beamlines" / "system1.yaml"), "--frame", str(frame), "--seed", "1"]) == 0
+    assert f"wrote the camera frame {frame}" in capsys.readouterr().err
+    image = np.load(frame).astype(float) - 100.0  # the camera's background
+    peak = np.unravel_index(np.argmax(image), image.shape)
+    core = image[peak[0] - 3 : peak[0] + 4, peak[1] - 3 : peak[1] + 4]
+    # near the peak the pixels scatter like the shot noise of their own counts (sqrt N), not like a few
+    # hundred rays dotted over the spot (1 024 rays gave pixels of 0 beside pixels of thousands)
+    assert core.min() > 0.5 * core.max()
