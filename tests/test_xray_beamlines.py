@@ -300,3 +300,19 @@ def test_an_aligners_episodes_record_the_flux_of_every_reading():
     states, _ = beamline.state(last, flux=True)
     measured = result.flux[np.arange(3), result.steps.clip(max=3)]
     assert np.allclose(measured[np.isfinite(measured)], states[np.isfinite(measured), 4])
+
+
+@pytest.mark.parametrize(
+    "shape", [{"type": "concave", "radius": 400_000.0}, {"type": "cylindrical", "radius": 400_000.0, "axis": "x"}]
+)
+def test_a_sphere_or_a_meridional_cylinder_at_grazing_focuses_at_r_sin_theta_over_two(shape):
+    """docs/beamline-yaml.md: at grazing angle theta the meridional focal length is R sin(theta) / 2 (not R/2)."""
+    p, theta, R = 20_000.0, 4e-3, 400_000.0
+    raw = single_toroid(R=R, p=p)
+    mirror = raw["elements"][0]
+    for key in ("R", "r", "adjust"):
+        mirror.pop(key)
+    mirror.update(shape, adjust={"tilt_x": [-0.01, 0.01]})
+    beamline = build(raw)
+    q = 1.0 / (2.0 / (R * math.sin(theta)) - 1.0 / p)  # the mirror equation with f = R sin(theta) / 2 = 800 mm
+    assert meridional_waist(beamline, [0.0]) == pytest.approx(q, rel=2e-4)
