@@ -175,6 +175,7 @@ def write(out: Path, rows: list[dict], floor: np.ndarray, args, seconds: float, 
     command = "python benchmarks/calibration_report.py " + " ".join(sys.argv[1:])
     (out / "command.txt").write_text(f"{command}\n# {seconds:.0f} s on this machine\n")
     print((out / "table.md").read_text())
+    print(f"wrote {out}/table.csv, table.md, data_efficiency.png, command.txt")
 
 
 def plot(path: Path, rows: list[dict], name: str, floor: float) -> None:

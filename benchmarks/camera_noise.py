@@ -134,6 +134,7 @@ def main(argv=None) -> int:
     fig.tight_layout()
     fig.savefig(out / "coverage_vs_noise.png", dpi=120)
     print((out / "noise.md").read_text())
+    print(f"wrote {out}/noise.csv, noise.md, coverage_vs_noise.png")
     return 0
 
 

@@ -119,6 +119,7 @@ def main(argv: list[str] | None = None) -> int:
             writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
             writer.writeheader()
             writer.writerows(rows)
+        print(f"wrote {out}/swap{suffix}.md, swap{suffix}.csv")
     return 0
 
 

@@ -483,6 +483,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{report['machine_heldout_wmae']:.4f} mm"
             )
             print(f"calibrated twin {paths.calibrated} (on the {args.calibration_samples}-sample calibration part)")
+            print(f"wrote {paths.machine} and {paths.calibrated}")
             return 0
         if args.command == "machine-twin":
             held = prepare_machine_twin(paths, args.seed, args.quick)
@@ -490,6 +491,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"machine stand-in {paths.machine_twin}: held-out WMAE on machine samples mean "
                 f"{held['wmae_mean']:.4f} mm, median {held['wmae_median']:.4f} mm"
             )
+            print(f"wrote {paths.machine_twin}")
             return 0
         if args.command == "judges":
             _need_data_and_twin(paths)
@@ -503,6 +505,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{paths.calibrated}: size readout refitted on {fitted['samples']} calibration samples; mean |size "
                 f"residual| {residual['before']:.4f} -> {residual['after']:.4f} mm"
             )
+            print(f"wrote {paths.calibrated}")
             return 0
         if args.command == "spread":
             _need_data_and_twin(paths)
@@ -565,6 +568,7 @@ def main(argv: list[str] | None = None) -> int:
         print((out / "matrix.md").read_text())
     command = "python -m rl.transfer " + shlex.join(argv if argv is not None else sys.argv[1:])
     (out / "command.txt").write_text(f"{command}\n# {time.perf_counter() - started:.0f} s\n")
+    print(f"wrote {out}/" + ("matrix.csv, matrix.md, matrix.png, " if rows else "") + "command.txt")
     return 0
 
 

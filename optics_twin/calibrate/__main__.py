@@ -115,6 +115,7 @@ def _report(args, target: str) -> int:
     print(format_summary("  error", summary))
     if args.json:
         atomic_write_text(args.json, json.dumps(summary, indent=2))
+        print(f"wrote {args.json}")
     return 0
 
 
@@ -173,9 +174,10 @@ def main(argv: list[str] | None = None) -> int:
     except OpticsTwinError as error:
         return error_exit(error)
     print(describe(result))
-    print(f"calibrated in {result.raw['calibration']['seconds']:.0f} s; wrote {args.out}")
     if args.json:
         atomic_write_text(args.json, json.dumps(result.report, indent=2))
+    wrote = f"{args.out} and {args.json}" if args.json else args.out
+    print(f"calibrated in {result.raw['calibration']['seconds']:.0f} s; wrote {wrote}")
     return 0
 
 
