@@ -39,15 +39,29 @@ def member_shapes(path: str | Path) -> dict[str, tuple[tuple[int, ...], np.dtype
     return shapes
 
 
-def load_arrays(path: str | Path, names: tuple[str, ...], max_bytes: int = MAX_NPZ_BYTES) -> dict[str, np.ndarray]:
-    """The arrays ``names`` of the ``.npz`` at ``path``, after checking their headers (see the module doc)."""
+def load_arrays(
+    path: str | Path,
+    names: tuple[str, ...],
+    max_bytes: int = MAX_NPZ_BYTES,
+    text: tuple[str, ...] = (),
+    optional: tuple[str, ...] = (),
+) -> dict[str, np.ndarray]:
+    """The arrays ``names`` of the ``.npz`` at ``path``, after checking their headers (see the module doc).
+
+    ``text``: members that hold a short string (a unicode scalar, at most 256 characters) instead of
+    numbers; ``optional``: members loaded where present (older files lack them)."""
     shapes = member_shapes(path)
-    missing = [n for n in names if n not in shapes]
+    missing = [n for n in names if n not in shapes and n not in optional]
     if missing:
         raise DataError(f"{path}: no array {', '.join(map(repr, missing))} (it has {sorted(shapes)})")
+    names = tuple(n for n in names if n in shapes)
     total = 0
     for name in names:
         shape, dtype = shapes[name]
+        if name in text:
+            if dtype.kind != "U" or shape != () or dtype.itemsize > 4 * 256:
+                raise DataError(f"{path}: {name!r} has dtype {dtype} and shape {shape}, not a short string")
+            continue
         if dtype.kind not in "biuf" or dtype.hasobject:
             raise DataError(f"{path}: array {name!r} has dtype {dtype}, not plain numbers")
         total += int(np.prod(shape, dtype=np.float64)) * dtype.itemsize

@@ -37,6 +37,7 @@ from optics_twin.backends import make_backend
 from optics_twin.beamline import Beamline
 from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.errors import CheckpointError, OpticsTwinError, UsageError, error_exit
+from optics_twin.npz import load_arrays
 from optics_twin.schema import BeamlineError
 from rl import checkpoints, run_folder
 from rl.agents import ACTORS, DDPG, DDPGConfig, HindsightBuffer
@@ -161,7 +162,13 @@ def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path, sa
             raise BeamlineError(f"{run_dir / 'last.pt'}: a policy-only export cannot resume training")
         try:
             agent.load_state_dict(saved["agent"])
-            stored = dict(np.load(run_dir / "buffer.npz", allow_pickle=False))
+            stored = load_arrays(  # headers checked, bounded by the buffer these options make, before loading
+                run_dir / "buffer.npz",
+                (*HindsightBuffer.KEYS, "pair_id"),
+                max_bytes=buffer.nbytes + 2**20,
+                text=("pair_id",),
+                optional=("pair_id",),
+            )
             pair_id = str(stored.pop("pair_id")) if "pair_id" in stored else None
             if saved.get("pair_id") and pair_id != saved["pair_id"]:
                 raise CheckpointError(

@@ -336,3 +336,34 @@ def test_a_kill_between_the_buffer_and_the_checkpoint_is_recognised_on_resume(tm
     shutil.copy(old_buffer, run / "buffer.npz")  # as if killed after writing an (older) buffer only
     assert main(["--resume", str(run), "--total-steps", "640"]) == 2
     assert "from different saves" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "edit, says",
+    [
+        (lambda b: b.update(size=np.array(10**9)), "do not fit a capacity"),
+        (lambda b: b.update(position=np.array(-1)), "do not fit a capacity"),
+        (lambda b: b.update(size=np.array(1.5)), "not an integer"),
+        (lambda b: b["states"].__setitem__((0, 0, 0), np.nan), "NaN or inf"),
+        (lambda b: b.update(lengths=b["lengths"] * 0 + 10**6), "episode lengths outside"),
+        (lambda b: b.update(actions=b["actions"][:, :, :3]), "has shape"),
+        (lambda b: b.update(pair_id=np.array([1.0, 2.0])), "not a short string"),
+        (lambda b: b.pop("lost"), "no array 'lost'"),
+    ],
+)
+def test_a_crafted_replay_buffer_is_refused_on_resume_in_one_line(edit, says, tmp_path, capsys):
+    """buffer.npz is read through the bounded .npz reader and checked field by field against the buffer the
+    run's options make (a size beyond the capacity was accepted and broke sampling later)."""
+    from rl.train import main, train
+
+    run = tmp_path / "run"
+    train(tiny_train_config(run))
+    with np.load(run / "buffer.npz", allow_pickle=False) as stored:
+        buffer = {k: np.array(stored[k]) for k in stored.files}
+    edit(buffer)
+    np.savez(run / "buffer.npz", **buffer)
+    capsys.readouterr()
+    assert main(["--resume", str(run), "--total-steps", "480"]) == 2
+    err = capsys.readouterr().err
+    assert says in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err

@@ -89,8 +89,32 @@ class HindsightBuffer:
         keys = ("states", "achieved", "desired", "actions", "lost", "lengths")
         return {**{k: getattr(self, k)[: self.size] for k in keys}, "position": self.position, "size": self.size}
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the buffer's arrays at full capacity (what a saved buffer of it can hold)."""
+        return sum(getattr(self, k).nbytes for k in self.KEYS[:6])
+
+    KEYS = ("states", "achieved", "desired", "actions", "lost", "lengths", "position", "size")
+
     def load_state_dict(self, saved: dict) -> None:
-        n = int(saved["size"])
-        for key in ("states", "achieved", "desired", "actions", "lost", "lengths"):
+        """Restore a saved buffer; ``ValueError`` (naming the field) for one that does not fit this buffer's
+        shape or holds values no run writes (a size beyond the capacity, lengths beyond max_steps, NaN)."""
+        size, position = np.asarray(saved["size"]), np.asarray(saved["position"])
+        for name, value in (("size", size), ("position", position)):
+            if value.shape != () or value.dtype.kind not in "iu":
+                raise ValueError(f"buffer field {name!r} is not an integer")
+        n = int(size)
+        if not 0 <= n <= self.capacity or not 0 <= int(position) < max(self.capacity, 1):
+            raise ValueError(f"buffer size {n} / position {int(position)} do not fit a capacity of {self.capacity}")
+        for key in self.KEYS[:6]:
+            array, into = np.asarray(saved[key]), getattr(self, key)
+            if array.shape != (n, *into.shape[1:]):
+                raise ValueError(f"buffer field {key!r} has shape {array.shape}, expected {(n, *into.shape[1:])}")
+            if array.dtype.kind == "f" and not np.isfinite(array).all():
+                raise ValueError(f"buffer field {key!r} holds NaN or inf")
+        lengths = np.asarray(saved["lengths"])
+        if n and (lengths.min() < 1 or lengths.max() > self.max_steps):
+            raise ValueError(f"buffer field 'lengths' holds episode lengths outside 1..{self.max_steps}")
+        for key in self.KEYS[:6]:
             getattr(self, key)[:n] = saved[key]
-        self.position, self.size = int(saved["position"]), n
+        self.position, self.size = int(position), n
