@@ -1,0 +1,109 @@
+"""What a calibrated twin still misses: the structure of its residuals against the measured samples.
+
+    python benchmarks/calibration_residuals.py beamlines/system1_calibrated.yaml data/reference/system1_zemax.npz
+    python benchmarks/calibration_residuals.py beamlines/system1_calibrated.yaml data/reference/system1_zemax.npz \
+        --out runs/residuals/system1
+
+The residual ``measured - twin`` of each state component on the file's own calibration split is fitted,
+on its training rows, by a linear and by a quadratic function of the DOFs (standardised to [-1, 1] over
+their ranges; robust Huber loss at 0.01 mm), and scored on the held-out rows. If the quadratic removes
+what the linear cannot, the twin misses a second-order effect of the DOFs named in the largest terms
+(printed in um at the range's end): physics to find, not noise. With ``--out``, residual plots against
+every DOF (``residuals.png``). Lengths in mm, the printed terms in um.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import sys
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import least_squares
+
+import optics_twin
+from optics_twin.calibrate import predict, read_dataset, training_rows
+from optics_twin.errors import OpticsTwinError, error_exit
+
+NAMES = ("cx", "cy", "a", "b")
+
+
+def robust_fit(features: np.ndarray, target: np.ndarray, scale: float = 0.01) -> np.ndarray:
+    """Coefficients (with the intercept last) of ``target ~ features`` under a Huber loss at ``scale`` mm."""
+    x = np.column_stack([features, np.ones(len(features))])
+    start = np.linalg.lstsq(x, target, rcond=None)[0]
+    return least_squares(lambda c: x @ c - target, start, loss="huber", f_scale=scale).x
+
+
+def quadratic_features(u: np.ndarray) -> tuple[np.ndarray, list[tuple[int, int]]]:
+    pairs = list(itertools.combinations_with_replacement(range(u.shape[1]), 2))
+    return np.column_stack([u] + [u[:, i] * u[:, j] for i, j in pairs]), pairs
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python benchmarks/calibration_residuals.py", description=__doc__)
+    parser.add_argument("beamline", help="a calibrated beamline YAML (its calibration block names the split)")
+    parser.add_argument("data", help="the dataset it was calibrated on (.npz)")
+    parser.add_argument("--terms", type=int, default=6, help="largest quadratic terms printed per component")
+    parser.add_argument("--out", help="folder for residuals.png")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        beamline = optics_twin.load(args.beamline)
+        data = read_dataset(args.data, beamline)
+        train, held = training_rows(beamline, data)
+    except OpticsTwinError as error:
+        return error_exit(error)
+    states, valid = predict(beamline, data.dofs)
+    both = valid & data.valid
+    train, held = train[both[train]], held[both[held]]
+    residual = data.states - states
+    low, high = beamline.dof_bounds
+    u = 2 * (data.dofs - low) / (high - low) - 1
+    quadratic, pairs = quadratic_features(u)
+    labels = [*beamline.dof_names, *(f"{beamline.dof_names[i]}*{beamline.dof_names[j]}" for i, j in pairs)]
+    print(f"{args.beamline} on {args.data}: {len(train)} training and {len(held)} held-out rows with a spot in both")
+    print("held-out MAE (mm): twin -> twin + linear fit of its residual -> twin + quadratic fit of its residual")
+    for c, name in enumerate(NAMES):
+        linear = robust_fit(u[train], residual[train, c])
+        square = robust_fit(quadratic[train], residual[train, c])
+        mae = [
+            np.abs(residual[held, c]).mean(),
+            np.abs(residual[held, c] - np.column_stack([u[held], np.ones(len(held))]) @ linear).mean(),
+            np.abs(residual[held, c] - np.column_stack([quadratic[held], np.ones(len(held))]) @ square).mean(),
+        ]
+        top = np.argsort(-np.abs(square[:-1]))[: args.terms]
+        terms = ", ".join(f"{labels[k]} {1e3 * square[k]:+.1f}" for k in top)
+        print(f"  {name:>2}: {mae[0]:.5f} -> {mae[1]:.5f} -> {mae[2]:.5f}   largest terms (um): {terms}")
+    if args.out:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        rows = np.concatenate([train, held])
+        fig, axes = plt.subplots(4, len(beamline.dofs), figsize=(1.6 * len(beamline.dofs), 6.4), sharey="row")
+        for c, name in enumerate(NAMES):
+            for j, dof in enumerate(beamline.dofs):
+                ax = axes[c, j]
+                ax.plot(data.dofs[rows, j], 1e3 * residual[rows, c], ",", alpha=0.5)
+                ax.axhline(0, color="k", lw=0.5)
+                ax.tick_params(labelsize=6)
+                if c == 3:
+                    ax.set_xlabel(f"{dof.name} ({dof.unit})", fontsize=6)
+            axes[c, 0].set_ylabel(f"{name} residual (um)", fontsize=7)
+        fig.suptitle(f"{beamline.name}: measured - twin, against each DOF", fontsize=9)
+        fig.tight_layout()
+        fig.savefig(out / "residuals.png", dpi=110)
+        print(f"wrote {out / 'residuals.png'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
