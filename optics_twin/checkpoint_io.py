@@ -172,11 +172,14 @@ def read_checkpoint(path: str | Path, fmt: str, what: str) -> dict:
         )
     if saved.get("format") != fmt:
         raise BeamlineError(f"{path}: {what} checkpoint format {saved.get('format')!r}; this version reads {fmt!r}")
-    if saved.get(DIGEST_KEY) != content_digest(saved):
+    try:
+        intact, bad = saved.get(DIGEST_KEY) == content_digest(saved), _non_finite(saved)
+    except RecursionError:
+        raise BeamlineError(f"{path}: the {what} checkpoint nests its data deeper than any checkpoint does") from None
+    if not intact:
         raise BeamlineError(
             f"{path}: the {what} checkpoint is corrupted or was modified (its SHA-256 digest does not match)"
         )
-    bad = _non_finite(saved)
     if bad:
         raise BeamlineError(f"{path}: the {what} checkpoint holds non-finite numbers (NaN or inf) in {bad}")
     return saved

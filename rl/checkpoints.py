@@ -16,10 +16,14 @@ physics hash, the command that made it, the commit and date, and its held-out fi
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from optics_twin.checkpoint_io import check_same_beamline, read_checkpoint, require_keys, save_checkpoint
 from optics_twin.errors import CheckpointError, OpticsTwinError, error_exit
@@ -51,10 +55,47 @@ def save(path: str | Path, agent: DDPG, config: dict, beamline, extra: dict) -> 
 REQUIRED_KEYS = ("agent_kind", "in_dim", "n_actions", "agent", "config", "beamline_sha256", "beamline_path")
 
 
+class AgentFields(BaseModel):
+    """What an agent checkpoint holds besides the weights, each field's type and range (see :func:`load`)."""
+
+    model_config = ConfigDict(extra="allow", strict=True)
+
+    agent_kind: Literal["attention", "no-attention", "ddpg"]
+    in_dim: int = Field(ge=1, le=100_000)
+    n_actions: int = Field(ge=1, le=4096)
+    agent: dict
+    config: dict
+    beamline_sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
+    beamline_path: str = Field(min_length=1, max_length=4096)
+    dof_names: list[Annotated[str, Field(max_length=256)]] | None = Field(default=None, max_length=4096)
+    step: int | None = Field(default=None, ge=0)
+    episodes: int | None = Field(default=None, ge=0)
+    updates: int | None = Field(default=None, ge=0)
+    best: list[Annotated[float, Field(strict=False)]] | None = Field(default=None, min_length=2, max_length=2)
+    policy_only: bool = False
+    pair_id: str | None = Field(default=None, max_length=256)
+
+
 def load(path: str | Path) -> dict:
-    """A checked agent checkpoint (plain data, intact digest, finite weights, the keys an agent needs)."""
+    """A checked agent checkpoint: plain data, intact digest, finite weights (:func:`read_checkpoint`), then
+    every field of :class:`AgentFields` and the training configuration as ``rl.train`` checks its options;
+    a well-formed file with a wrong field is one line naming the file and the field."""
     saved = read_checkpoint(path, FORMAT, "agent")
     require_keys(path, saved, REQUIRED_KEYS, "agent")
+    try:
+        AgentFields.model_validate(saved)
+    except ValidationError as error:
+        first = error.errors()[0]
+        where = ".".join(map(str, first["loc"])) or "(top level)"
+        raise CheckpointError(f"{path}: agent checkpoint field {where}: {first['msg']}") from None
+    if saved.get("dof_names") is not None and len(saved["dof_names"]) != saved["n_actions"]:
+        raise CheckpointError(
+            f"{path}: agent checkpoint field dof_names: {len(saved['dof_names'])} names for "
+            f"{saved['n_actions']} actions"
+        )
+    from rl.train import config_from_dict  # rl.train saves checkpoints: imported here, when one is read
+
+    config_from_dict(saved["config"], f"{path}: agent checkpoint field config", ignore_unknown=True)
     return saved
 
 
@@ -62,11 +103,16 @@ def load_agent(path: str | Path, device="cpu") -> tuple[DDPG, dict]:
     """The agent of a checkpoint (ready to ``act``) and the checkpoint dict."""
     saved = load(path)
     try:
-        ddpg = DDPGConfig(**saved["config"]["ddpg"])
+        known = {f.name for f in dataclasses.fields(DDPGConfig)}
+        ddpg = DDPGConfig(**{k: v for k, v in saved["config"]["ddpg"].items() if k in known})
         agent = DDPG(saved["agent_kind"], saved["in_dim"], saved["n_actions"], ddpg, device=device)
         agent.load_state_dict(saved["agent"])
-    except (RuntimeError, ValueError, KeyError, TypeError) as error:
-        raise BeamlineError(f"{path}: the agent checkpoint does not fit its networks ({str(error)[:200]})") from None
+    except (RuntimeError, ValueError, KeyError, TypeError, AttributeError) as error:
+        detail = " ".join(str(error).split())[:200]  # torch's messages span lines: one line here
+        raise BeamlineError(f"{path}: the agent checkpoint does not fit its networks ({detail})") from None
+    normaliser = agent.normaliser
+    if float(normaliser.count) < 0 or bool((normaliser.m2 < 0).any()):
+        raise CheckpointError(f"{path}: agent checkpoint field agent.normaliser: a negative count or variance")
     return agent, saved
 
 
@@ -113,8 +159,8 @@ def export_policy(source: str | Path, target: str | Path) -> dict:
         )
     if not Path(target).resolve().parent.is_dir():
         raise CheckpointError(f"{target}: its folder {Path(target).parent} is not a folder that exists")
-    saved = load(source)
-    slim = {**saved, "agent": {k: saved["agent"][k] for k in ("actor", "normaliser")}, "policy_only": True}
+    _, saved = load_agent(source)  # every field and the networks checked: an export is a file that loads
+    slim = {**saved, "agent": {k: saved["agent"][k] for k in DDPG.POLICY}, "policy_only": True}
     for key in ("rng", "torch_rng"):
         slim.pop(key, None)
     return save_checkpoint(target, slim)

@@ -577,16 +577,24 @@ def read_run_config(path: Path, run: str) -> TrainConfig:
         saved = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
         raise CheckpointError(f"{path}: not a readable run config ({error})") from None
+    return config_from_dict(saved, str(path), run)
+
+
+def config_from_dict(saved, where: str, run: str | None = None, *, ignore_unknown: bool = False) -> TrainConfig:
+    """A saved training configuration (a run's config.json, a checkpoint's ``config``) as a
+    :class:`TrainConfig`, every field checked as the command line checks it; ``CheckpointError`` names the
+    field. ``ignore_unknown``: skip fields this version does not know (a checkpoint of an older version)."""
     if not isinstance(saved, dict) or not isinstance(saved.get("ddpg"), dict):
-        raise CheckpointError(f"{path}: expected a JSON object with a 'ddpg' object")
+        raise CheckpointError(f"{where}: expected a JSON object with a 'ddpg' object")
     known = {f.name for f in dataclasses.fields(TrainConfig)}
     known_ddpg = {f.name for f in dataclasses.fields(DDPGConfig)}
     unknown = sorted(set(saved) - known) + sorted(f"ddpg.{k}" for k in set(saved["ddpg"]) - known_ddpg)
-    if unknown:
-        raise CheckpointError(f"{path}: unknown field(s) {', '.join(unknown)}")
-    ddpg = {"clip_target": False, **saved["ddpg"]}  # a run made before the clip existed goes on without it
-    config = TrainConfig(**{**saved, "ddpg": DDPGConfig(**ddpg), "run_dir": run})
-    check_config(config, str(path))
+    if unknown and not ignore_unknown:
+        raise CheckpointError(f"{where}: unknown field(s) {', '.join(unknown)}")
+    ddpg = {"clip_target": False, **{k: v for k, v in saved["ddpg"].items() if k in known_ddpg}}
+    fields = {k: v for k, v in saved.items() if k in known}  # a run made before the clip goes on without it
+    config = TrainConfig(**{**fields, "ddpg": DDPGConfig(**ddpg), "run_dir": run or str(saved.get("run_dir", ""))})
+    check_config(config, where)
     return config
 
 

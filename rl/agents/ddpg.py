@@ -140,20 +140,18 @@ class DDPG:
             for group in optimiser.param_groups:
                 group["lr"] = lr * factor
 
+    PARTS = ("actor", "critic", "target_actor", "target_critic", "normaliser", "actor_optimiser", "critic_optimiser")
+    POLICY = ("actor", "normaliser")  # what acting needs: a policy-only export holds these alone
+
     def state_dict(self) -> dict:
-        return {
-            name: getattr(self, name).state_dict()
-            for name in (
-                "actor",
-                "critic",
-                "target_actor",
-                "target_critic",
-                "normaliser",
-                "actor_optimiser",
-                "critic_optimiser",
-            )
-        }
+        return {name: getattr(self, name).state_dict() for name in self.PARTS}
 
     def load_state_dict(self, saved: dict) -> None:
+        """Load the parts a checkpoint holds: at least the policy's (actor, normaliser), none but :attr:`PARTS`
+        (``ValueError`` otherwise: a partial file would leave freshly initialised networks acting)."""
+        unknown = sorted(set(saved) - set(self.PARTS))
+        missing = [name for name in self.POLICY if name not in saved]
+        if unknown or missing:
+            raise ValueError(f"agent parts: missing {missing}, unknown {unknown}")
         for name, value in saved.items():
             getattr(self, name).load_state_dict(value)
