@@ -39,7 +39,7 @@ from optics_twin import cli
 from optics_twin.beamline import Beamline
 from optics_twin.beamline import load as load_beamline
 from optics_twin.checkpoint_io import check_same_beamline, read_checkpoint, require_keys, save_checkpoint
-from optics_twin.errors import OpticsTwinError, error_exit
+from optics_twin.errors import CheckpointError, OpticsTwinError, error_exit
 from optics_twin.reference import read_dataset
 from optics_twin.schema import BeamlineError
 
@@ -130,14 +130,42 @@ class Surrogate:
 REQUIRED_KEYS = ("state_dict", "dof_names", "dof_low", "dof_high", "state_mean", "state_std", "beamline_sha256")
 
 
+def check_fields(path, saved: dict) -> None:
+    """Every field a :class:`Surrogate` reads, its type, shape and range (after the integrity check): one
+    :class:`CheckpointError` naming the file and the field."""
+
+    def bad(field: str, why: str) -> CheckpointError:
+        return CheckpointError(f"{path}: surrogate checkpoint field {field}: {why}")
+
+    names = saved["dof_names"]
+    if not isinstance(names, list) or not 1 <= len(names) <= 4096 or not all(isinstance(n, str) for n in names):
+        raise bad("dof_names", "expected a list of 1 to 4096 DOF names")
+    sizes = {"dof_low": len(names), "dof_high": len(names), "state_mean": 4, "state_std": 4}
+    for field, size in sizes.items():
+        value = saved[field]
+        if not isinstance(value, torch.Tensor) or tuple(value.shape) != (size,) or not value.is_floating_point():
+            raise bad(field, f"expected {size} numbers (a float tensor of shape ({size},))")
+    if not bool((saved["dof_high"] > saved["dof_low"]).all()):
+        raise bad("dof_high", "every DOF's high must exceed its low")
+    if not bool((saved["state_std"] > 0).all()):
+        raise bad("state_std", "the state's standard deviations must be positive")
+    digest = saved["beamline_sha256"]
+    if not isinstance(digest, str) or len(digest) != 64 or any(c not in "0123456789abcdef" for c in digest):
+        raise bad("beamline_sha256", "expected a 64-character hexadecimal digest")
+    if not isinstance(saved["state_dict"], dict):
+        raise bad("state_dict", "expected the network's weights")
+
+
 def load(path: str | Path, device=None) -> Surrogate:
     """Load a surrogate checkpoint written by ``fit`` (checked; see :mod:`optics_twin.checkpoint_io`)."""
     saved = read_checkpoint(path, FORMAT, "surrogate")
     require_keys(path, saved, REQUIRED_KEYS, "surrogate")
+    check_fields(path, saved)
     try:
         return Surrogate(saved, device)
     except (RuntimeError, ValueError, KeyError, TypeError) as error:
-        raise BeamlineError(f"{path}: the surrogate checkpoint does not fit its network ({str(error)[:200]})") from None
+        detail = " ".join(str(error).split())[:200]
+        raise BeamlineError(f"{path}: the surrogate checkpoint does not fit its network ({detail})") from None
 
 
 def trace_samples(beamline: Beamline, n: int, seed: int, batch: int = 512) -> tuple[np.ndarray, ...]:

@@ -134,3 +134,46 @@ def test_a_well_formed_checkpoint_with_a_wrong_field_is_one_line_from_every_comm
         err = capsys.readouterr().err.strip()
         assert says in err and str(checkpoint) in err, (what, name, err)
         assert "Traceback" not in err and len(err.splitlines()) == 1, (what, name, err)
+
+
+SURROGATE = REPO / "checkpoints" / "surrogates" / "system1_twin.pt"
+
+WRONG_SURROGATES = [
+    ("dof_names a string", set_top("dof_names", "m1.x"), "dof_names"),
+    ("dof_names too few", set_top("dof_names", ["m1.x"]), "dof_low"),
+    ("dof_low as a list", set_top("dof_low", [0.0] * 12), "dof_low"),
+    ("dof_high of the wrong shape", set_top("dof_high", torch.ones(3)), "dof_high"),
+    ("dof_high below dof_low", set_top("dof_high", -torch.ones(12)), "dof_high"),
+    ("state_std zero", set_top("state_std", torch.zeros(4)), "state_std"),
+    ("state_mean integers", set_top("state_mean", torch.zeros(4, dtype=torch.int64)), "state_mean"),
+    ("beamline_sha256 short", set_top("beamline_sha256", "ff21"), "beamline_sha256"),
+    ("state_dict text", set_top("state_dict", "weights"), "state_dict"),
+    (
+        "a weight of the wrong shape",
+        lambda s: s["state_dict"].update(**{next(iter(s["state_dict"])): torch.zeros(2)}),
+        "does not fit",
+    ),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("what, edit, says", WRONG_SURROGATES, ids=[w[0] for w in WRONG_SURROGATES])
+def test_a_well_formed_surrogate_with_a_wrong_field_is_one_line(what, edit, says, tmp_path, capsys):
+    from optics_twin.surrogate import main as surrogate
+    from rl.align import main as align
+
+    checkpoint = tmp_path / "surrogate.pt"
+    saved = torch.load(SURROGATE, weights_only=True)
+    edit(saved)
+    saved[DIGEST_KEY] = content_digest(saved)
+    torch.save(saved, checkpoint)
+    runs = {
+        "surrogate report": lambda: surrogate(["report", str(checkpoint)]),
+        "rl.align": lambda: align(["--beamline", SYSTEM1, "--backend", "surrogate", "--surrogate", str(checkpoint)]),
+    }
+    for name, run in runs.items():
+        capsys.readouterr()
+        assert run() == 2, (what, name)
+        err = capsys.readouterr().err.strip()
+        assert says in err and str(checkpoint) in err, (what, name, err)
+        assert "Traceback" not in err and len(err.splitlines()) == 1, (what, name, err)
