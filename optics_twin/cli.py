@@ -28,11 +28,35 @@ class DefaultsHelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse with defaults in ``--help`` and a one-line error (``prog: error: ...``, exit 2)."""
+    """argparse with defaults in ``--help`` and a one-line error (``prog: error: ...``, exit 2).
+
+    A parser with a file option (:func:`output_file_of`) gets ``--overwrite``: without it, a file option that
+    names an existing file is refused before any work (a rerun never replaces a result unasked).
+    """
 
     def __init__(self, *args, **kwargs):
         kwargs.setdefault("formatter_class", DefaultsHelpFormatter)
         super().__init__(*args, **kwargs)
+
+    def add_argument(self, *args, **kwargs):
+        action = super().add_argument(*args, **kwargs)
+        if getattr(action.type, "writes_file", False) and "--overwrite" not in self._option_string_actions:
+            super().add_argument(
+                "--overwrite", action="store_true", help="replace files the output options name if they exist"
+            )
+        return action
+
+    def parse_known_args(self, args=None, namespace=None):
+        namespace, extras = super().parse_known_args(args, namespace)
+        if not getattr(namespace, "overwrite", True):
+            for action in self._actions:
+                value = getattr(namespace, action.dest, None)
+                if getattr(action.type, "writes_file", False) and value is not None and Path(value).exists():
+                    self.error(
+                        f"{action.option_strings[0] if action.option_strings else action.dest} {value}: "
+                        "exists; pass --overwrite to replace it, or name a new file"
+                    )
+        return namespace, extras
 
     def error(self, message: str):
         print(f"{self.prog}: error: {message} (see --help)", file=sys.stderr)
@@ -217,6 +241,7 @@ def output_file_of(*suffixes: str):
         return output_file(text)
 
     check.__name__ = "output_file_of"
+    check.writes_file = True  # Parser: an existing file needs --overwrite
     return check
 
 

@@ -209,13 +209,18 @@ def test_bad_calibration_input_exits_2_with_a_message(tmp_path, capsys, problem,
         params[3, 2] = np.nan
     elif problem == "too few":
         params, states = params[:5], states[:5]
-    else:
-        out = str(tmp_path / "nowhere" / "cal.yaml")
+    else:  # an output folder that cannot be made (missing ones are made): refused by the parser, before work
+        (tmp_path / "a_file").write_text("")
+        out = str(tmp_path / "a_file" / "cal.yaml")
     if problem != "other beamline":
         np.savez(data, params=params, state=states)
-    assert calibrate_main([str(SYSTEM1), "--data", str(data), "--out", out]) == 2
+    try:
+        code = calibrate_main([str(SYSTEM1), "--data", str(data), "--out", out])
+    except SystemExit as refused:
+        code = refused.code
+    assert code == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: ") and "Traceback" not in err
+    assert "error: " in err.splitlines()[0] and "Traceback" not in err
     assert {"other beamline": "params", "nan rows": "NaN", "too few": "at least", "missing folder": "folder"}[
         problem
     ] in err

@@ -310,7 +310,7 @@ def test_a_full_disk_leaves_the_previous_results_whole_and_says_so(tmp_path):
     previous.write_text("previous,results\n")
     agent = REPO / "checkpoints" / "agents" / "system1_agent.pt"
     done = subprocess.run(
-        [sys.executable, "-c", script, str(agent), "--episodes", "300", "--out", str(previous)],
+        [sys.executable, "-c", script, str(agent), "--episodes", "300", "--out", str(previous), "--overwrite"],
         cwd=REPO,
         env={**os.environ, "OMP_NUM_THREADS": "1"},
         capture_output=True,

@@ -2,6 +2,8 @@
 
 import shutil
 
+import pytest
+
 from rl.evaluate import main as evaluate
 from tests.conftest import REPO
 
@@ -51,3 +53,16 @@ def test_the_camera_frame_says_where_it_went_and_is_smooth(tmp_path, capsys):
     # near the peak the pixels scatter like the shot noise of their own counts (sqrt N), not like a few
     # hundred rays dotted over the spot (1 024 rays gave pixels of 0 beside pixels of thousands)
     assert core.min() > 0.5 * core.max()
+
+
+def test_an_output_file_that_exists_needs_overwrite(tmp_path, capsys):
+    from optics_twin.trace import main as trace
+
+    frame = tmp_path / "frame.npy"
+    frame.write_bytes(b"a result of an earlier run")
+    with pytest.raises(SystemExit) as refused:  # refused by the parser, before any work
+        trace([str(REPO / "beamlines" / "system1.yaml"), "--frame", str(frame)])
+    assert refused.value.code == 2 and "exists; pass --overwrite" in capsys.readouterr().err
+    assert frame.read_bytes() == b"a result of an earlier run"
+    assert trace([str(REPO / "beamlines" / "system1.yaml"), "--frame", str(frame), "--overwrite"]) == 0
+    assert frame.read_bytes() != b"a result of an earlier run"

@@ -61,7 +61,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--convention", choices=["auto", "offsets", "absolute"], default="auto", help="how params map onto the DOFs"
     )
-    parser.add_argument("--out", help="calibrated beamline YAML to write (fit mode; required there)")
+    parser.add_argument(
+        "--out",
+        type=cli.output_file_of(".yaml", ".yml"),
+        help="calibrated beamline YAML to write (fit mode; required there)",
+    )
     parser.add_argument("--holdout", type=float, default=0.1, help="fraction of samples held out and never fitted")
     parser.add_argument("--max-samples", type=int, default=None, help="fit on at most this many training samples")
     parser.add_argument("--seed", type=int, default=0, help="seed of the split and of the random starts")
@@ -85,7 +89,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--split", choices=["held-out", "all"], default="held-out", help="report mode: which samples to score"
     )
-    parser.add_argument("--json", metavar="FILE", help="also write the report as JSON")
+    parser.add_argument(
+        "--json", type=cli.output_file_of(".json"), metavar="FILE", help="also write the report as JSON"
+    )
     return parser
 
 
