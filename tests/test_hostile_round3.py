@@ -367,3 +367,40 @@ def test_a_crafted_replay_buffer_is_refused_on_resume_in_one_line(edit, says, tm
     assert main(["--resume", str(run), "--total-steps", "480"]) == 2
     err = capsys.readouterr().err
     assert says in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+
+
+@pytest.mark.slow
+def test_kill_9_during_checkpoint_saves_leaves_a_checkpoint_that_loads(tmp_path):
+    """A process saving a 40 MB checkpoint over and over is killed with SIGKILL mid-save, several times: each
+    time the file at the path is a whole checkpoint (the previous or the new one) that passes every check."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from optics_twin.checkpoint_io import read_checkpoint
+
+    path = tmp_path / "state.pt"
+    script = (
+        "import sys, torch\n"
+        "from optics_twin.checkpoint_io import save_checkpoint\n"
+        "n = 0\n"
+        "while True:\n"
+        "    n += 1\n"
+        "    payload = {'format': 'optics-twin-test/1', 'n': n, 'w': torch.full((10**7,), float(n))}\n"
+        "    save_checkpoint(sys.argv[1], payload)\n"
+        "    print(n, flush=True)\n"
+    )
+    for delay in (0.05, 0.2, 0.35):
+        process = subprocess.Popen(
+            [sys.executable, "-c", script, str(path)], stdout=subprocess.PIPE, cwd=REPO, text=True
+        )
+        process.stdout.readline()  # one save is complete
+        time.sleep(delay)  # then kill it at some point of a later save
+        os.kill(process.pid, signal.SIGKILL)
+        process.wait(timeout=60)
+        saved = read_checkpoint(path, "optics-twin-test/1", "test")
+        assert saved["n"] >= 1 and bool((saved["w"] == float(saved["n"])).all())
+    leftovers = [p.name for p in tmp_path.iterdir() if p.name != "state.pt"]
+    assert all(name.startswith(".state.pt.") and name.endswith(".tmp") for name in leftovers)  # never the path
