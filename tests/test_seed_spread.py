@@ -1,6 +1,7 @@
 """The seed spread scores each checkpoint as rl.evaluate does, and its spread is the sample std."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 
@@ -20,7 +21,8 @@ def test_each_checkpoint_scores_as_rl_evaluate_scores_it(capsys, tmp_path):
     for row, path in zip(rows, paths, strict=True):
         for eps in (0.1, 0.05):
             args = [path, "--episodes", "12", "--epsilon", str(eps), "--max-steps", "4", "--seed", "3", "--json"]
-            assert evaluate_main([*args, "--out", str(tmp_path / "e.csv")]) == 0
+            out = tmp_path / f"{Path(path).stem}_{eps}.csv"  # one file per cell: an existing one needs --overwrite
+            assert evaluate_main([*args, "--out", str(out)]) == 0
             expected = json.loads(capsys.readouterr().out)
             assert np.isclose(row[f"coverage_{eps}"], expected["coverage"])
             assert np.isclose(row[f"avg_k_{eps}"], expected["avg_k"])
