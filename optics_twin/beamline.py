@@ -213,6 +213,7 @@ class Beamline:
             self.mirrors[:upto], self.detector, origins, directions, poses, torch.zeros(1, 6, dtype=torch.float64)
         )
         lost = int(result.lost_at[0, 0])
+        assert result.leaving is not None  # the tracer always records where rays leave
         point, leaving = result.leaving
         return point[0, :, 0].numpy(), leaving[0, :, 0].numpy(), lost if 0 <= lost < upto else -1
 
@@ -271,6 +272,7 @@ class Beamline:
             torch.as_tensor(self.nominal_poses[None, k : k + 1], dtype=torch.float64),
             torch.zeros(1, 6, dtype=torch.float64),
         )
+        assert result.leaving is not None
         leaving_point, leaving = result.leaving
         return leaving_point[0, :, 0].numpy(), leaving[0, :, 0].numpy(), int(result.lost_at[0, 0]) == 0
 
@@ -296,6 +298,7 @@ class Beamline:
         )
         lost = int(result.lost_at[0, 0])
         reached = k_all if not 0 <= lost < k_all else lost  # mirrors 0 .. reached-1 reflected it
+        assert result.paths is not None and result.leaving is not None  # record_paths=True
         points = result.paths[0, 0].numpy()  # source, each mirror's hit, the detector's
         for k in range(1, reached):
             step = points[k + 1] - points[k]
@@ -657,9 +660,9 @@ def physics_hash(spec: BeamlineSpec, profiles: list[str] | None = None) -> str:
     """SHA-256 of what the physics reads: the validated model without its name, description and
     calibration notes, so editing a comment or the description keeps agents and surrogates valid; and
     the digests of the height profiles its mirrors read from files (``profiles``), when there are any."""
-    exclude = {"name": True, "description": True, "calibration": True}
+    exclude: dict[str, Any] = {"name": True, "description": True, "calibration": True}
     # fields added later hash, when unset, as files written before they existed
-    detector = {f: True for f in _LATE_DETECTOR_FIELDS if getattr(spec.detector, f) is None}
+    detector: dict[str, Any] = {f: True for f in _LATE_DETECTOR_FIELDS if getattr(spec.detector, f) is None}
     if spec.detector.readout is not None and spec.detector.readout.dof_slopes is None:
         detector["readout"] = {"dof_slopes": True}
     if detector:
@@ -692,6 +695,7 @@ def apply_readout(
     offset_t = torch.as_tensor(offset, dtype=state.dtype, device=state.device)
     reported = state * scale_t + offset_t
     if use_slopes:
+        assert dofs is not None
         reported = reported + dofs @ torch.as_tensor(slopes, dtype=state.dtype, device=state.device).T
     return torch.where(valid[:, None], reported, torch.zeros_like(state))
 

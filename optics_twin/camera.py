@@ -183,4 +183,5 @@ def fit_spot(
         window = in_y[:, None] & in_x[None, :]
     # the measurement window (three half-widths around the centroid) reaches the sensor's edge
     clipped = bool(window[0].any() or window[-1].any() or window[:, 0].any() or window[:, -1].any())
+    assert state is not None  # the loop ran at least once
     return SpotFit(state, True, float(total), iteration, saturated, clipped)

@@ -241,7 +241,7 @@ def output_file_of(*suffixes: str):
         return output_file(text)
 
     check.__name__ = "output_file_of"
-    check.writes_file = True  # Parser: an existing file needs --overwrite
+    setattr(check, "writes_file", True)  # noqa: B010  (Parser: an existing file needs --overwrite)
     return check
 
 

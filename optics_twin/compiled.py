@@ -20,6 +20,8 @@ wanted (calibration, the model-based aligner) it hands over to the eager tracer.
 
 from __future__ import annotations
 
+from typing import Any
+
 import torch
 
 from optics_twin.beamline import Beamline
@@ -76,7 +78,7 @@ class CompiledStates:
         torch._dynamo.config.recompile_limit = max(torch._dynamo.config.recompile_limit, 64)
         # on the CPU, inductor's C++ wrapper calls the kernels without Python in between: 0.65 ms
         # instead of 0.86 ms for one system2 configuration, for ~10 s more compilation
-        options = {"cpp_wrapper": True} if self.device.type == "cpu" else None
+        options: dict[str, Any] | None = {"cpp_wrapper": True} if self.device.type == "cpu" else None
         self._compiled = torch.compile(self._traced_states, dynamic=False, fullgraph=True, options=options)
 
     def _traced_states(self, dofs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

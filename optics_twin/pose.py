@@ -63,7 +63,12 @@ def _rotate(rotation: torch.Tensor, vectors: torch.Tensor) -> torch.Tensor:
     """
     if not torch.compiler.is_compiling():
         return rotation @ vectors
-    rows = [sum(rotation[..., i, j, None] * vectors[..., j, :] for j in range(3)) for i in range(3)]
+    rows = [
+        rotation[..., i, 0, None] * vectors[..., 0, :]
+        + rotation[..., i, 1, None] * vectors[..., 1, :]
+        + rotation[..., i, 2, None] * vectors[..., 2, :]
+        for i in range(3)
+    ]
     return torch.stack(rows, dim=-2)
 
 

@@ -258,10 +258,13 @@ def parse_beamline(raw: Any, path: str = "<beamline>") -> BeamlineSpec:
     return spec
 
 
-_BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # the C loader where libyaml is there
+if TYPE_CHECKING:
+    _BaseLoader = yaml.SafeLoader
+else:
+    _BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # the C loader where libyaml is there
 
 
-class _UniqueKeyLoader(_BaseLoader):
+class _UniqueKeyLoader(_BaseLoader):  # type: ignore[misc,valid-type]
     """A safe YAML loader that refuses duplicate keys (YAML would silently keep the last one)."""
 
 

@@ -9,7 +9,7 @@ a string with a unit (``"30 m"``, ``"3 mrad"``; :mod:`optics_twin.units`).
 
 from __future__ import annotations
 
-from typing import Annotated, Any, ClassVar, Literal
+from typing import Annotated, Any, ClassVar, Literal, cast
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag, field_validator, model_validator
 
@@ -134,7 +134,8 @@ class MotionSpec(Strict):
 
     @classmethod
     def identity(cls) -> MotionSpec:
-        return cls(matrix=tuple(tuple(1.0 if r == c else 0.0 for c in range(6)) for r in range(6)))
+        rows = tuple(tuple(1.0 if r == c else 0.0 for c in range(6)) for r in range(6))
+        return cls(matrix=cast("tuple[Row6, Row6, Row6, Row6, Row6, Row6]", rows))
 
     def is_identity(self) -> bool:
         return self.matrix == MotionSpec.identity().matrix

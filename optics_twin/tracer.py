@@ -185,15 +185,15 @@ def trace(
         points.append(torch.where((alive & hit)[:, None], end, points[-1]))
     alive = alive & on_sensor
 
-    paths = torch.stack(points, dim=1).permute(0, 3, 1, 2) if points is not None else None
-    directions = torch.stack(headings, dim=1).permute(0, 3, 1, 2) if headings is not None else None
+    recorded = torch.stack(points, dim=1).permute(0, 3, 1, 2) if points is not None else None
+    turned = torch.stack(headings, dim=1).permute(0, 3, 1, 2) if headings is not None else None
     return TraceResult(
         u=u,
         v=v,
         arrived=alive,
         lost_at=lost_at,
-        paths=paths,
-        directions=directions,
+        paths=recorded,
+        directions=turned,
         why=why,
         incoming_z=d_local[:, 2],
         leaving=leaving,

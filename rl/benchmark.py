@@ -67,7 +67,7 @@ def agent_row_labels(checkpoints: list[str], environment: str) -> dict[str, str]
         if trained_on != environment:
             label += f" [trained on {trained_on}]"
         labels[checkpoint] = label
-    counts = {}
+    counts: dict[str, int] = {}
     for label in labels.values():
         counts[label] = counts.get(label, 0) + 1
     return {c: (f"{lab} ({Path(c).stem})" if counts[lab] > 1 else lab) for c, lab in labels.items()}

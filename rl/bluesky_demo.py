@@ -183,10 +183,11 @@ def main(argv: list[str] | None = None) -> int:
             aligner = make_aligner(method, beamline, args.agent)
             fixed = args.fixed_exposure or args.camera == "exact"  # the exact camera has no exposure to set
             control = None if fixed else AutoExposure(sim.camera.exposure_ms, low=0.01, high=1000.0)
-            outcome = engine(
+            result = engine(
                 align(aligner, sim.motors, sim.camera, targets[i], args.epsilon, args.max_steps, exposure=control),
                 printer(args.quiet),
-            ).plan_result
+            )
+            outcome = getattr(result, "plan_result")  # noqa: B009  (call_returns_result=True: a RunEngineResult)
             successes.append(bool(outcome["success"]))
             steps.append(outcome["steps"] if outcome["success"] else args.max_steps)
             if not args.quiet:

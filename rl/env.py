@@ -262,7 +262,9 @@ class BeamlineAlign(gym.Env):
         self.beamline = backend.beamline
         self.dof_names = self.beamline.dof_names
         self.observation_space, self.action_space = _spaces(self.task)
-        self._dofs = self._state = self._target = None
+        self._dofs: np.ndarray = np.zeros(0)  # set by reset()
+        self._state: np.ndarray = np.zeros(0)
+        self._target: np.ndarray = np.zeros(0)
         self._steps = 0
 
     @property
@@ -295,7 +297,7 @@ class BeamlineAlign(gym.Env):
         return obs, self._info(obs, False, np.zeros(self.task.n_dofs, bool))
 
     def step(self, action):
-        if self._dofs is None:
+        if not self._dofs.size:  # reset() has not been called
             raise RuntimeError("call reset() before step()")
         dofs, clipped = self.task.move(self._dofs[None], np.asarray(action)[None])
         states, valid = self.task.measure(dofs)
@@ -346,7 +348,9 @@ class BeamlineAlignVector(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.compute_reward, self.compute_terminated = env.compute_reward, env.compute_terminated
-        self._dofs = self._states = self._targets = None
+        self._dofs: np.ndarray = np.zeros(0)  # set by reset()
+        self._states: np.ndarray = np.zeros(0)
+        self._targets: np.ndarray = np.zeros(0)
         self._steps = np.zeros(num_envs, np.int64)
         self._lost = self._done = np.zeros(num_envs, bool)
 
@@ -370,7 +374,7 @@ class BeamlineAlignVector(VectorEnv):
         return obs, self._infos(obs, np.zeros((self.num_envs, self.task.n_dofs), bool))
 
     def step(self, actions):
-        if self._dofs is None:
+        if not self._dofs.size:  # reset() has not been called
             raise RuntimeError("call reset() before step()")
         dofs, clipped = self.task.move(self._dofs, actions)
         states, valid = self.task.measure(dofs)

@@ -133,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
         if not args.surrogate:
             surrogate = saved_path(surrogate, args.checkpoint, "surrogate")
         beamline = args.beamline or saved_path(config["beamline"], args.checkpoint, "beamline")
-        backend = make_backend(backend_name, beamline, surrogate)
+        backend = make_backend(backend_name, str(beamline), surrogate)
         check_agent_beamline(backend.beamline, saved, args.checkpoint, args.allow_other_beamline)
         task = AlignmentTask(backend, epsilon=args.epsilon, max_steps=args.max_steps, tolerance=args.tolerance)
         with torch.no_grad():

@@ -149,6 +149,7 @@ def prepare(run_dir: Path, config: dict, resume: bool, overwrite: bool, saved: d
 def check(run_dir: Path, config: dict, resume: bool, overwrite: bool, saved: dict | None = None) -> None:
     """Raise unless a new run may start in ``run_dir`` (or the run there may resume); writes nothing."""
     if resume:
+        saved = saved or {}
         conflicts = {k: (saved.get(k), config.get(k)) for k in IDENTITY if saved.get(k) != config.get(k)}
         if conflicts:
             text = ", ".join(f"--{k.replace('_', '-')} {n!r} (the run has {o!r})" for k, (o, n) in conflicts.items())

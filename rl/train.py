@@ -109,6 +109,19 @@ def check_memory(config: TrainConfig, state_dim: int, n_dofs: int) -> None:
         )
 
 
+@dataclass
+class EpisodeRecord:
+    """One environment's episode so far, as the hindsight buffer stores it: the policy states and the spots
+    (T + 1 each), the goal, the actions and beam-lost flags (T each), and the return."""
+
+    states: list[np.ndarray]
+    achieved: list[np.ndarray]
+    desired: np.ndarray
+    actions: list[np.ndarray] = field(default_factory=list)
+    lost: list[bool] = field(default_factory=list)
+    total_return: float = 0.0
+
+
 def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) -> Path:
     """Train an agent as ``config`` says; returns the run folder (see :mod:`rl.run_folder` for its rules).
 
@@ -233,25 +246,23 @@ def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path, sa
     # --- per-environment episode under construction ----------------------------------------------
     obs, _ = envs.reset(seed=int(rng.integers(2**31)))
     start_norm[:] = obs["observation"][:, 4:]
-    current = [None] * config.num_envs
+    current: list[EpisodeRecord] = []
 
     def start(i, obs):
         start_norm[i] = obs["observation"][i, 4:]
-        current[i] = {
-            "states": [policy_state(obs)[i]],
-            "achieved": [obs["achieved_goal"][i]],
-            "desired": obs["desired_goal"][i],
-            "actions": [],
-            "lost": [],
-            "return": 0.0,
-        }
+        record = EpisodeRecord([policy_state(obs)[i]], [obs["achieved_goal"][i]], obs["desired_goal"][i])
+        if i < len(current):
+            current[i] = record
+        else:
+            current.append(record)
 
     for i in range(config.num_envs):
         start(i, obs)
     restarting = np.zeros(config.num_envs, bool)
-    recent = {"return": [], "success": [], "final_wmae": [], "lost": []}
-    smoothed = {}  # exponential moving averages of the training figures the progress bar shows
-    losses, last_evaluation = {}, {}
+    recent: dict[str, list[float]] = {"return": [], "success": [], "final_wmae": [], "lost": []}
+    smoothed: dict[str, float] = {}  # exponential moving averages of the training figures the progress bar shows
+    losses: dict[str, float] = {}
+    last_evaluation: dict = {}
     started = time.perf_counter()
     updates_due = 0.0
     progress = tqdm(total=config.total_steps, initial=step, desc=f"{beamline_name} {config.agent}", unit="step")
@@ -269,21 +280,21 @@ def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path, sa
                     start(i, next_obs)
                     continue
                 ep = current[i]
-                ep["actions"].append(actions[i])
-                ep["states"].append(policy_state(next_obs)[i])
-                ep["achieved"].append(next_obs["achieved_goal"][i])
-                ep["lost"].append(bool(info["beam_lost"][i]))
-                ep["return"] += float(rewards[i])
+                ep.actions.append(actions[i])
+                ep.states.append(policy_state(next_obs)[i])
+                ep.achieved.append(next_obs["achieved_goal"][i])
+                ep.lost.append(bool(info["beam_lost"][i]))
+                ep.total_return += float(rewards[i])
                 if terminated[i] or truncated[i]:
                     buffer.add_episode(
-                        np.array(ep["states"]),
-                        np.array(ep["achieved"]),
-                        ep["desired"],
-                        np.array(ep["actions"]),
-                        np.array(ep["lost"]),
+                        np.array(ep.states),
+                        np.array(ep.achieved),
+                        ep.desired,
+                        np.array(ep.actions),
+                        np.array(ep.lost),
                     )
                     episodes += 1
-                    recent["return"].append(ep["return"])
+                    recent["return"].append(ep.total_return)
                     recent["success"].append(float(info["is_success"][i]))
                     recent["lost"].append(float(info["beam_lost"][i]))
                     if np.isfinite(info["wmae"][i]):
@@ -308,7 +319,7 @@ def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path, sa
 
             # --- log, evaluate, keep the best --------------------------------------------------------
             if recent["return"] and (step // config.num_envs) % 20 == 0:
-                values = {
+                values: dict[str, float | int | str] = {
                     "episodes": episodes,
                     "return": float(np.mean(recent["return"])),
                     "success": float(np.mean(recent["success"])),
@@ -320,8 +331,9 @@ def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path, sa
                 }
                 log.log(step, "train", values)
                 for key in ("return", "success", "beam_lost", "final_wmae"):
-                    if values[key] != "":
-                        smoothed[key] = 0.9 * smoothed.get(key, values[key]) + 0.1 * values[key]
+                    value = values[key]
+                    if isinstance(value, float):  # "" where no episode reported it yet
+                        smoothed[key] = 0.9 * smoothed.get(key, value) + 0.1 * value
                 progress.set_postfix(
                     ret=f"{smoothed['return']:.2f}",
                     success=f"{smoothed['success']:.2f}",

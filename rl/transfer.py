@@ -58,7 +58,7 @@ from optics_twin.beamline import Beamline, load
 from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from optics_twin.reference import Dataset, read_dataset
 from optics_twin.schema import BeamlineError
-from rl.aligners.base import run_aligner
+from rl.aligners.base import Aligner, run_aligner
 from rl.aligners.guard import check_guard_options, guarded
 from rl.aligners.policy import PolicyAligner, PolicyView
 from rl.checkpoints import load_agent
@@ -177,7 +177,7 @@ def judges_report(paths: Paths, limit: int | None = None) -> list[dict]:
 
     nominal, _, machine = split_parts(paths)
     everything = (machine.dofs, machine.states, machine.valid)
-    judged = [
+    judged: list[tuple] = [
         ("drawing", paths.beamline, RaytraceBackend(nominal), everything, "the machine part"),
         ("calibrated twin", paths.calibrated, RaytraceBackend(load(paths.calibrated)), everything, "the machine part"),
     ]
@@ -197,7 +197,8 @@ def judges_report(paths: Paths, limit: int | None = None) -> list[dict]:
     out = []
     for name, path, backend, (dofs, states, valid), which in judged:
         dofs, states, valid = dofs[:limit], states[:limit], valid[:limit]
-        summary = error_summary(*backend.state(dofs), states, valid)
+        predicted, predicted_valid = backend.state(dofs)
+        summary = error_summary(predicted, predicted_valid, states, valid)
         out.append({"model": name, "file": str(path), "rows": which, **summary})
     return out
 
@@ -323,7 +324,7 @@ def evaluate_agent(
     agent, saved = load_agent(checkpoint)
     if saved["dof_names"] != column.task.backend.beamline.dof_names:
         raise BeamlineError(f"{checkpoint}: its DOFs are not {column.name}'s")
-    aligner = PolicyAligner(agent, PolicyView.of(saved["config"]))
+    aligner: Aligner = PolicyAligner(agent, PolicyView.of(saved["config"]))
     if guard is not None:
         aligner = guarded(aligner, guard, fallback=fallback)
     with torch.no_grad():
@@ -579,7 +580,7 @@ def _need_data_and_twin(paths: Paths) -> None:
 
 def average_seeds(rows: list[dict]) -> list[dict]:
     """One row per (agent, environment): the mean over seeds of every metric."""
-    merged = {}
+    merged: dict[tuple[str, str], list[dict]] = {}
     for r in rows:
         merged.setdefault((r["agent"], r["environment"]), []).append(r)
     out = []

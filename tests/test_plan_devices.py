@@ -198,37 +198,22 @@ def test_auto_exposure_brings_a_saturated_camera_back_into_range_and_the_plan_al
     assert sim.camera.exposure_ms.get() == 15.625
     # a dim frame is brought up: 0.05 ms gives a peak under 5 % of full scale
     dim = SimulatedBeamline.from_yaml(SYSTEM1, camera=dataclasses.replace(CameraModel.default(), exposure_ms=0.05))
-    control = AutoExposure(dim.camera.exposure_ms, low=0.01, high=100.0)
-    result = engine(
-        align(
-            make_aligner("gradient", dim.beamline),
-            dim.motors,
-            dim.camera,
-            [0.3, -0.2, 0.12, 0.1],
-            0.05,
-            6,
-            exposure=control,
-        )
-    ).plan_result
+    result = align_to_the_test_target(dim, AutoExposure(dim.camera.exposure_ms, low=0.01, high=100.0))
     assert result["success"] and dim.camera.exposure_ms.get() > 0.05
 
 
 def test_without_room_to_lower_the_exposure_a_saturated_frame_still_stops_the_plan():
     bright = dataclasses.replace(CameraModel.default(), exposure_ms=2000.0)
     sim = SimulatedBeamline.from_yaml(SYSTEM1, camera=bright, seed=0)
-    control = AutoExposure(sim.camera.exposure_ms, low=1000.0, high=2000.0)
-    result = RunEngine({}, call_returns_result=True)(
-        align(
-            make_aligner("gradient", sim.beamline),
-            sim.motors,
-            sim.camera,
-            [0.3, -0.2, 0.12, 0.1],
-            0.05,
-            6,
-            exposure=control,
-        )
-    ).plan_result
+    result = align_to_the_test_target(sim, AutoExposure(sim.camera.exposure_ms, low=1000.0, high=2000.0))
     assert not result["success"] and "saturated" in result["message"]
+
+
+def align_to_the_test_target(sim, control):
+    """The model-based aligner on the twin's devices with an exposure control, towards a reachable target."""
+    aligner = make_aligner("gradient", sim.beamline)
+    plan = align(aligner, sim.motors, sim.camera, [0.3, -0.2, 0.12, 0.1], 0.05, 6, exposure=control)
+    return RunEngine({}, call_returns_result=True)(plan).plan_result
 
 
 def test_the_demo_dry_run_prints_the_moves_and_moves_nothing(capsys):

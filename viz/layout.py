@@ -65,7 +65,7 @@ def _place_labels(ax, labels: list[tuple[str, np.ndarray, str]]) -> None:
     ring = [(6, 6), (6, -14), (-6, 6), (-6, -14), (0, 14), (0, -22), (14, -4), (-14, -4)]
     offsets = ring + [(2 * dx, 2 * dy) for dx, dy in ring] + [(3 * dx, 3 * dy) for dx, dy in ring]
     renderer = ax.figure.canvas.get_renderer()
-    placed = []
+    placed: list = []
     for text, point, color in labels:
         for dx, dy in offsets:
             note = ax.annotate(

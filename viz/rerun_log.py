@@ -44,7 +44,7 @@ SENSOR = (90, 120, 230)
 def blueprint(episode: bool = False, optics: bool = False) -> rrb.Blueprint:
     """3D beamline on the left; the detector (and for episodes, WMAE and attention) on the right; with
     ``optics``, the optics' region of an X-ray beamline drawn stretched across the beam."""
-    right = [rrb.Spatial2DView(origin="detector", name="detector (mm, y up)")]
+    right: list = [rrb.Spatial2DView(origin="detector", name="detector (mm, y up)")]
     if optics:
         right += [
             rrb.Spatial2DView(origin="optics/top", name="optics from above (z, x stretched)"),
@@ -153,6 +153,8 @@ def log_beamline(rec, beamline: Beamline, dofs=None, offsets=None, static: bool 
 
 def ray_strips(beamline: Beamline, spot: Spot, index: int = 0, max_rays: int = 200) -> dict[str, list[np.ndarray]]:
     """Ray polylines (mm) by fate: ``{"arrived": [...], "lost_at_<element>": [...]}``."""
+    if spot.result.paths is None:
+        raise ValueError("ray_strips needs a trace with paths (Beamline.spot(..., paths=True))")
     paths = spot.result.paths[index].detach().cpu().numpy()
     lost_at = spot.result.lost_at[index].cpu().numpy()
     names = beamline.element_names

@@ -113,6 +113,7 @@ def calibrate(
         ),
     }
     physical = model.physical(result.theta)
+    assert result.posterior_std is not None  # fit_model always estimates it
     not_determined = [p.name for p, s in zip(model.parameters, result.posterior_std, strict=True) if s > 0.5]
     raw["calibration"] = {
         "from": {"file": beamline.path, "physics_sha256": beamline.sha256},

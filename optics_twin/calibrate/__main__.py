@@ -12,6 +12,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 from optics_twin import cli
 from optics_twin.beamline import load
 from optics_twin.calibrate import (
@@ -108,7 +110,7 @@ def _check(args) -> None:
 def _report(args, target: str) -> int:
     beamline = load(target)
     data = read_dataset(args.data, beamline, args.convention)
-    rows = slice(None)
+    rows: slice | np.ndarray = slice(None)
     note = "all samples"
     c = beamline.spec.calibration or {}
     if args.split == "held-out" and c.get("data", {}).get("sha256") == data.sha256:

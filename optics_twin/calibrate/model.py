@@ -135,7 +135,7 @@ class CalibrationModel:
             self._add("source", "source.half_angle.2", "deg", w.relative * 4, log=True)
             if bl.source.core_diameter > 0:
                 self._add("source", "source.core_diameter", "mm", w.relative * 4, log=True)
-        adjusted = {}
+        adjusted: dict[str, list] = {}
         for dof in bl.dofs:
             local_turn = bl.motion_local[dof.element_index] and dof.field.startswith("tilt")
             if not dof.is_shape and not local_turn:  # benders, slit gaps and exact turns have no motion column

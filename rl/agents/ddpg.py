@@ -91,6 +91,8 @@ class DDPG:
         action, weights = self.actor(self.normaliser(self.inputs(x)))
         action = action.cpu().numpy()
         if noise:
+            if rng is None:
+                raise ValueError("act(noise=True) needs a seeded rng: every random thing takes a seed")
             action = np.clip(action + self.config.sigma * rng.standard_normal(action.shape), -1.0, 1.0)
         return action.astype(np.float32), None if weights is None else weights.cpu().numpy()
 

@@ -92,6 +92,10 @@ ACTORS = {"attention": AttentionActor, "no-attention": NoAttentionActor, "ddpg":
 class RunningNormaliser(nn.Module):
     """Standardises inputs with a running mean and variance (clipped to +-5 sigma), stored as buffers."""
 
+    count: torch.Tensor  # buffers (registered below), typed for readers and type checkers
+    mean: torch.Tensor
+    m2: torch.Tensor
+
     def __init__(self, dim: int, clip: float = 5.0):
         super().__init__()
         self.register_buffer("count", torch.zeros((), dtype=torch.float64))
