@@ -18,62 +18,14 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from optics_twin import cli
-from optics_twin.backends import make_backend
-from optics_twin.beamline import load
 from optics_twin.errors import OpticsTwinError, error_exit
-from optics_twin.schema import BeamlineError
-from rl.aligners import PolicyAligner, run_aligner
-from rl.aligners.guard import check_guard_options, guarded
-from rl.aligners.policy import PolicyView
-from rl.baselines import coverage_and_avg_k
+from rl.aligners.guard import check_guard_options
 from rl.benchmark import AGENT_LABELS, paper_name, read_paper_figures
-from rl.env import AlignmentTask
-from rl.evaluate import evaluation_pairs
+from rl.evaluate import HELD_OUT_EPSILONS, score_checkpoints
 
-EPSILONS = (0.1, 0.05)
-
-
-def evaluate(
-    checkpoints: list[str],
-    pair_seeds: list[int],
-    pairs: int,
-    max_steps: int,
-    guard: str | None = None,
-    fallback: bool = False,
-) -> tuple[list[dict], str]:
-    """One row per checkpoint and pair seed (coverage and avg(k) at each epsilon, and beam lost), and the
-    beamline's name; with ``guard`` (a beamline YAML), every policy's moves pass a sensor guard with that
-    model (rl.aligners.guard), as ``rl.transfer matrix --guard`` does; ``fallback``: one that falls back on
-    the model-based aligner where it would hold the policy still."""
-    from rl.checkpoints import load_agent
-
-    loaded = [load_agent(path) for path in checkpoints]
-    hashes = {saved["beamline_sha256"] for _, saved in loaded}
-    if len(hashes) > 1:
-        raise BeamlineError(f"{checkpoints}: the checkpoints were trained on different beamlines")
-    config = loaded[0][1]["config"]
-    task = AlignmentTask(make_backend(config["backend"], config["beamline"], config.get("surrogate")))
-    guard_model = load(guard) if guard else None
-    rows = []
-    for seed in pair_seeds:
-        episodes = evaluation_pairs(task, pairs, seed)
-        for path, (agent, saved) in zip(checkpoints, loaded, strict=True):
-            aligner = PolicyAligner(agent, PolicyView.of(saved["config"]))
-            if guard_model is not None:
-                aligner = guarded(aligner, guard_model, fallback=fallback)
-            with torch.no_grad():
-                result = run_aligner(aligner, task, episodes, max_steps, 0.0)
-            row = {"checkpoint": path, "kind": saved["agent_kind"], "pair_seed": seed}
-            for eps in EPSILONS:  # one run without an early stop scores both: an episode ends at its first hit
-                coverage, avg_k, _ = coverage_and_avg_k(result.history, eps, max_steps)
-                hit = result.history.min(axis=1) <= eps
-                row[f"coverage_{eps}"], row[f"avg_k_{eps}"] = coverage, avg_k
-                row[f"beam_lost_{eps}"] = float((result.lost & ~hit).mean())  # lost before the episode's end
-            rows.append(row)
-    return rows, task.backend.beamline.name
+EPSILONS = HELD_OUT_EPSILONS
 
 
 def spread(values: list[float]) -> str:
@@ -132,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         check_guard_options(args.guard, args.guard_fallback)
-        rows, system = evaluate(
+        rows, system = score_checkpoints(
             args.checkpoints, args.pair_seeds, args.pairs, args.max_steps, args.guard, args.guard_fallback
         )
     except OpticsTwinError as error:

@@ -28,11 +28,15 @@ import torch
 
 from optics_twin import cli
 from optics_twin.backends import make_backend
+from optics_twin.beamline import load as load_beamline
 from optics_twin.checkpoint_io import atomic_write
 from optics_twin.errors import OpticsTwinError, UsageError, error_exit
+from optics_twin.schema import BeamlineError
 from rl.align import state_argument
-from rl.aligners.base import EpisodeResult, run_aligner
+from rl.aligners.base import Aligner, EpisodeResult, run_aligner
+from rl.aligners.guard import guarded
 from rl.aligners.policy import PolicyAligner, PolicyView
+from rl.baselines import coverage_and_avg_k
 from rl.env import AlignmentTask
 from rl.tolerance import Tolerance
 
@@ -74,6 +78,50 @@ def write_episodes(path: str | Path, result: EvaluationResult) -> None:
                 )
 
     atomic_write(path, write)
+
+
+HELD_OUT_EPSILONS = (0.1, 0.05)
+
+
+def score_checkpoints(
+    checkpoints: list[str],
+    pair_seeds: list[int],
+    pairs: int,
+    max_steps: int,
+    guard: str | None = None,
+    fallback: bool = False,
+) -> tuple[list[dict], str]:
+    """Held-out figures of agent checkpoints: one row per checkpoint and pair seed (coverage and avg(k) at
+    each epsilon of :data:`HELD_OUT_EPSILONS`, and beam lost), and the beamline's name. With ``guard`` (a
+    beamline YAML), every policy's moves pass a sensor guard with that model (rl.aligners.guard), as
+    ``rl.transfer matrix --guard`` does; ``fallback``: one that falls back on the model-based aligner where
+    it would hold the policy still."""
+    from rl.checkpoints import load_agent
+
+    loaded = [load_agent(path) for path in checkpoints]
+    hashes = {saved["beamline_sha256"] for _, saved in loaded}
+    if len(hashes) > 1:
+        raise BeamlineError(f"{checkpoints}: the checkpoints were trained on different beamlines")
+    config = loaded[0][1]["config"]
+    task = AlignmentTask(make_backend(config["backend"], config["beamline"], config.get("surrogate")))
+    guard_model = load_beamline(guard) if guard else None
+    rows = []
+    for seed in pair_seeds:
+        episodes = evaluation_pairs(task, pairs, seed)
+        for path, (agent, saved) in zip(checkpoints, loaded, strict=True):
+            aligner: Aligner = PolicyAligner(agent, PolicyView.of(saved["config"]))
+            if guard_model is not None:
+                aligner = guarded(aligner, guard_model, fallback=fallback)
+            with torch.no_grad():
+                result = run_aligner(aligner, task, episodes, max_steps, 0.0)
+            row = {"checkpoint": path, "kind": saved["agent_kind"], "pair_seed": seed}
+            for eps in HELD_OUT_EPSILONS:  # one run without an early stop scores both: an episode ends at its first hit
+                coverage, avg_k, _ = coverage_and_avg_k(result.history, eps, max_steps)
+                hit = result.history.min(axis=1) <= eps
+                row[f"coverage_{eps}"], row[f"avg_k_{eps}"] = coverage, avg_k
+                row[f"beam_lost_{eps}"] = float((result.lost & ~hit).mean())  # lost before the episode's end
+            rows.append(row)
+    return rows, task.backend.beamline.name
 
 
 def build_parser() -> cli.Parser:

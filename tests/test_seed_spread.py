@@ -13,7 +13,7 @@ AGENTS = REPO / "checkpoints" / "agents"
 
 
 def test_each_checkpoint_scores_as_rl_evaluate_scores_it(capsys, tmp_path):
-    from benchmarks.seed_spread import evaluate
+    from rl.evaluate import score_checkpoints as evaluate
 
     paths = [str(AGENTS / "system1_paper_recipe_attention.pt"), str(AGENTS / "system1_agent.pt")]
     rows, system = evaluate(paths, [3], pairs=12, max_steps=4)
@@ -47,7 +47,7 @@ def test_the_table_and_a_mixed_set_of_beamlines(capsys):
 def test_the_guard_vets_every_policy_move(capsys, tmp_path):
     import yaml
 
-    from benchmarks.seed_spread import evaluate
+    from rl.evaluate import score_checkpoints as evaluate
 
     path = str(AGENTS / "system1_paper_recipe_attention.pt")
     beamline = yaml.safe_load((REPO / "beamlines" / "system1.yaml").read_text())
