@@ -17,6 +17,7 @@ nav:
       - Your own beamline: beamline-yaml.md
       - Calibrate to measurements: calibration.md
       - Align with Bluesky: beamline-use.md
+      - Sweeps on Ray: sweeps.md
   - Explanation:
       - Physics: physics.md
       - system1 and system2: beamlines.md

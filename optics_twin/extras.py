@@ -5,9 +5,10 @@ baselines and the facility stack are extras, so that tracing a YAML file does no
 
 - ``baselines``: scikit-opt (DE, GA, PSO), bayesian-optimization (BO), cma (CMA-ES), xopt (TuRBO);
 - ``bluesky``: bluesky, ophyd and blop (the RunEngine, devices and NSLS-II's optimisation agent);
-- ``tensorboard``: TensorBoard event files next to a training run's ``metrics.csv``.
+- ``tensorboard``: TensorBoard event files next to a training run's ``metrics.csv``;
+- ``scale``: Ray (Tune), for ``rl.sweep``'s trials on every core or a cluster (without it they run serially).
 
-``pip install -e ".[test]"`` installs all three.
+``pip install -e ".[test]"`` installs them all.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ EXTRAS: dict[str, tuple[str, ...]] = {
     "baselines": ("sko", "bayes_opt", "cma", "xopt"),
     "bluesky": ("bluesky", "ophyd", "blop"),
     "tensorboard": ("tensorboard",),
+    "scale": ("ray",),
 }
 
 DISTRIBUTIONS = {"sko": "scikit-opt", "bayes_opt": "bayesian-optimization"}

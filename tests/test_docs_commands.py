@@ -24,6 +24,7 @@ MODULES = {
     "rl.align",
     "rl.transfer",
     "rl.bluesky_demo",
+    "rl.sweep",
 }
 
 
