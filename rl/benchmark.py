@@ -21,9 +21,11 @@ and ``command.txt``.
 from __future__ import annotations
 
 import csv
+import functools
 import shlex
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +45,7 @@ from rl.baselines import METHODS, BaselineSettings, coverage_and_avg_k, run_meth
 from rl.checkpoints import load_agent
 from rl.env import AlignmentTask
 from rl.evaluate import environment_label, evaluation_pairs, run_episodes
+from rl.parallel import map_cells, ray_available
 
 EPSILONS = (0.05, 0.1)
 MAX_KS = (10, 20, 50)
@@ -262,6 +265,10 @@ def build_parser() -> cli.Parser:
         "--out", type=cli.output_folder, help="output folder (default: a new runs/benchmark/<beamline>_<machine>[-N])"
     )
     parser.add_argument("--paper-figures", default="data/reference/paper_table1.csv", help="the paper's Table 1 (CSV)")
+    parser.add_argument(
+        "--workers", type=cli.positive_int, default=1, help="cells at once, as Ray tasks on a local Ray ([scale] extra)"
+    )
+    parser.add_argument("--address", help="a running Ray cluster to spread the cells over ('auto', or HOST:PORT)")
     return parser
 
 
@@ -285,6 +292,60 @@ def aligner_curves(name: str, model, task: AlignmentTask, pairs, max_k: int, sto
     return aligner.name, best, 1 + np.arange(max_k + 1)
 
 
+@dataclass(frozen=True)
+class Machine:
+    """What a benchmark runs on, as plain values (a Ray worker rebuilds it from them)."""
+
+    backend: str
+    beamline: str
+    surrogate: str | None
+    model: str | None
+    perturb: str | None
+    machine_seed: int
+    max_k: int
+
+
+@functools.lru_cache(maxsize=4)
+def build_machine(machine: Machine) -> tuple[AlignmentTask, object, str]:
+    """The task (the machine the methods align), the model the model-based aligners use, and its label."""
+    backend = make_backend(machine.backend, machine.beamline, machine.surrogate)
+    beamline = backend.beamline
+    model = load(machine.model) if machine.model else beamline
+    label = environment_label(machine.backend, machine.surrogate)
+    if machine.perturb:
+        if machine.backend != "raytrace":
+            raise BeamlineError("--perturb: the perturbed machine is a traced one (use --backend raytrace)")
+        spec = RandomizationSpec.read(machine.perturb)
+        backend = PerturbedBackend(beamline, spec, seed=machine.machine_seed)
+        label = f"perturbed-{machine.machine_seed}"
+    return AlignmentTask(backend, max_steps=machine.max_k), model, label
+
+
+def cell_pairs(name: str, args) -> int:
+    """How many of the seed's pairs a method runs (the slow sequential BO methods may run fewer)."""
+    return args.slow_pairs if (name in SLOW and args.slow_pairs) else args.pairs
+
+
+def run_cell(machine: Machine, seed: int, name: str, pairs, n_pairs: int, settings, agent_label: str):
+    """One cell: method or agent ``name`` on the pairs of ``seed``; its row label, best-so-far curves,
+    measurements per iteration and wall time (s)."""
+    # a perturbed machine's readout noise is a random stream: each cell draws it afresh from the machine
+    # seed, so that a cell's numbers do not depend on which cells ran before it (here or in a worker)
+    task, model, label = build_machine.__wrapped__(machine) if machine.perturb else build_machine(machine)
+    started = time.perf_counter()
+    if name in METHODS:
+        trace = run_method(name, task, pairs[0][:n_pairs], pairs[2][:n_pairs], machine.max_k, seed, settings)
+        row, best, measurements = name, trace.best_wmae, trace.measurements
+    elif name in ALIGNERS:
+        row, best, measurements = aligner_curves(name, model, task, pairs, machine.max_k, min(EPSILONS) / 5)
+        if machine.model:
+            row += f" [model {Path(machine.model).stem}]"
+    else:
+        _, best, measurements = agent_curves(name, task, pairs, machine.max_k, label)
+        row = agent_label
+    return row, best, measurements, time.perf_counter() - started
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     settings = BaselineSettings()
@@ -298,17 +359,11 @@ def main(argv: list[str] | None = None) -> int:
         )
     try:
         require_baselines(args.methods, "rl.benchmark")
-        backend = make_backend(args.backend, args.beamline, args.surrogate)
-        beamline = backend.beamline
-        model = load(args.model) if args.model else beamline
-        label = environment_label(args.backend, args.surrogate)
-        if args.perturb:
-            if args.backend != "raytrace":
-                raise BeamlineError("--perturb: the perturbed machine is a traced one (use --backend raytrace)")
-            spec = RandomizationSpec.read(args.perturb)
-            backend = PerturbedBackend(beamline, spec, seed=args.machine_seed)
-            label = f"perturbed-{args.machine_seed}"
-        task = AlignmentTask(backend, max_steps=args.max_k)
+        machine = Machine(
+            args.backend, args.beamline, args.surrogate, args.model, args.perturb, args.machine_seed, args.max_k
+        )
+        task, model, label = build_machine.__wrapped__(machine)  # fresh: the pairs are drawn on a new machine
+        beamline = task.backend.beamline
         out = (
             Path(args.out)
             if args.out
@@ -322,22 +377,18 @@ def main(argv: list[str] | None = None) -> int:
         pairs_by_seed = {seed: evaluation_pairs(task, args.pairs, seed) for seed in args.seeds}
         agent_labels = agent_row_labels(args.agents, label)
         jobs = [(seed, name) for seed in args.seeds for name in [*args.agents, *args.methods]]
-        for seed, name in tqdm(jobs, desc=f"benchmark {beamline.name}", unit="run"):
-            pairs = pairs_by_seed[seed]
-            t = time.perf_counter()
-            if name in METHODS:
-                n = args.slow_pairs if (name in SLOW and args.slow_pairs) else args.pairs
-                trace = run_method(name, task, pairs[0][:n], pairs[2][:n], args.max_k, seed, settings)
-                row, best, measurements = name, trace.best_wmae, trace.measurements
-            elif name in ALIGNERS:
-                row, best, measurements = aligner_curves(name, model, task, pairs, args.max_k, min(EPSILONS) / 5)
-                if args.model:
-                    row += f" [model {Path(args.model).stem}]"
-            else:
-                _, best, measurements = agent_curves(name, task, pairs, args.max_k, label)
-                row = agent_labels[name]
+        cells = [
+            (machine, seed, name, pairs_by_seed[seed], cell_pairs(name, args), settings, agent_labels.get(name, ""))
+            for seed, name in jobs
+        ]
+        if ray_available(args.workers, args.address):
+            print(f"{len(cells)} cells as Ray tasks ({args.address or f'{args.workers} local CPUs'})", flush=True)
+            results = map_cells(run_cell, cells, args.workers, args.address)
+        else:
+            results = [run_cell(*cell) for cell in tqdm(cells, desc=f"benchmark {beamline.name}", unit="run")]
+        for row, best, measurements, spent in results:
             curves.setdefault(row, []).append((best, measurements))
-            seconds[row] = seconds.get(row, 0.0) + time.perf_counter() - t
+            seconds[row] = seconds.get(row, 0.0) + spent
             episodes[row] = episodes.get(row, 0) + len(best)
         elapsed = time.perf_counter() - started
     except OpticsTwinError as error:
@@ -367,5 +418,7 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+if __name__ == "__main__":  # run as rl.benchmark, not __main__: Ray workers import the cells' functions by name
+    from rl.benchmark import main as module_main
+
+    sys.exit(module_main())

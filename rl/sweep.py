@@ -320,5 +320,7 @@ def main(argv: list[str] | None = None) -> int:
     return 0 if all(r["seeds"] == len(spec.seeds) for r in rows) else 1
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+if __name__ == "__main__":  # run as rl.sweep, not __main__: Ray workers import the cells' functions by name
+    from rl.sweep import main as module_main
+
+    sys.exit(module_main())

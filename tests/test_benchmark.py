@@ -161,3 +161,25 @@ def test_a_one_seed_table_prints_no_spread_and_a_three_seed_one_does():
     three = markdown_table(summarise({"OURS": [run(), run(), run()]}), {}, "three")
     assert "±" not in one and "one seed, no spread" in one
     assert three.count("±") >= 4 and "mean ± std over seeds" in three
+
+
+@pytest.mark.slow
+def test_cells_on_a_local_ray_give_the_serial_table_cell_by_cell(tmp_path):
+    """Every figure of a benchmark table (not its timings) is the same whether its cells ran one after the other
+    or as Ray tasks on two workers; a perturbed machine with readout noise included."""
+    import csv
+
+    pytest.importorskip("ray")
+    from rl.benchmark import main
+
+    spec = str(REPO / "beamlines" / "randomization.yaml")
+    args = ["--beamline", str(SYSTEM1), "--perturb", spec, "--methods", "NM", "LM-Broyden", "model"]
+    args += ["--pairs", "6", "--seeds", "0", "1", "--max-k", "10"]
+    assert main([*args, "--out", str(tmp_path / "serial")]) == 0
+    assert main([*args, "--workers", "2", "--out", str(tmp_path / "ray")]) == 0
+
+    def figures(folder):
+        with open(folder / "table.csv", newline="") as handle:
+            return [{k: v for k, v in row.items() if k != "seconds_per_episode"} for row in csv.DictReader(handle)]
+
+    assert figures(tmp_path / "ray") == figures(tmp_path / "serial")
