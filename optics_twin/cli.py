@@ -48,14 +48,21 @@ class Parser(argparse.ArgumentParser):
 
     def parse_known_args(self, args=None, namespace=None):
         namespace, extras = super().parse_known_args(args, namespace)
-        if not getattr(namespace, "overwrite", True):
-            for action in self._actions:
-                value = getattr(namespace, action.dest, None)
-                if getattr(action.type, "writes_file", False) and value is not None and Path(value).exists():
-                    self.error(
-                        f"{action.option_strings[0] if action.option_strings else action.dest} {value}: "
-                        "exists; pass --overwrite to replace it, or name a new file"
-                    )
+        inputs = set()  # every file the command was given to read (its positional files, existing_file options)
+        for action in self._actions:
+            value = getattr(namespace, action.dest, None)
+            values = value if isinstance(value, list) else [value]
+            if action.type is existing_file or not action.option_strings:
+                inputs |= {Path(v).resolve() for v in values if isinstance(v, str) and Path(v).is_file()}
+        for action in self._actions:
+            value = getattr(namespace, action.dest, None)
+            if not getattr(action.type, "writes_file", False) or value is None:
+                continue
+            option = action.option_strings[0] if action.option_strings else action.dest
+            if Path(value).resolve() in inputs:
+                self.error(f"{option} {value}: is a file this command reads; write a new file")
+            if Path(value).exists() and not getattr(namespace, "overwrite", True):
+                self.error(f"{option} {value}: exists; pass --overwrite to replace it, or name a new file")
         return namespace, extras
 
     def error(self, message: str):
