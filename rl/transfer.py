@@ -64,6 +64,7 @@ from rl.aligners.policy import PolicyAligner, PolicyView
 from rl.checkpoints import load_agent
 from rl.env import AlignmentTask
 from rl.evaluate import evaluation_pairs
+from rl.parallel import map_cells, ray_available
 
 SPLIT_SEED = 20261214
 EPSILONS = (0.05, 0.1)
@@ -456,10 +457,30 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--max-k", type=cli.positive_int, default=max(MAX_KS), help="steps per episode")
     parser.add_argument("--out", type=cli.output_folder, help="output folder (default results/transfer/<system>)")
     parser.add_argument("--quick", action="store_true", help="tiny settings for CI")
+    parser.add_argument("--workers", type=cli.positive_int, default=1, help="matrix: cells at once, as Ray tasks")
+    parser.add_argument("--address", help="matrix: a running Ray cluster to spread the cells over")
     parser.add_argument("--seed", type=cli.seed, default=0, help="seed of the fits in prepare and of spread's draws")
     parser.add_argument("--spec", default="beamlines/randomization_narrow.yaml", help="randomisation spec, for spread")
     parser.add_argument("--samples", type=cli.positive_int, default=400, help="random configurations, for spread")
     return parser
+
+
+_COLUMNS: dict[tuple, list[Column]] = {}
+
+
+def matrix_cell(setting: tuple, column_index: int, seed: int, pairs, label: str, path: str, kind: str, guard, fallback):
+    """One cell of the matrix, from plain values (a Ray worker rebuilds the environments, once per process):
+    the agent at ``path`` (``kind`` "agent", with a sensor guard of the beamline ``guard`` where given) or
+    the model-based aligner with the beamline at ``path`` as its model (``kind`` "model")."""
+    system, calibration_samples, max_k, machine_kind = setting
+    if setting not in _COLUMNS:
+        _COLUMNS[setting] = columns(Paths(system, calibration_samples), max_k, machine_kind)
+    column = _COLUMNS[setting][column_index]
+    if kind == "model":
+        metrics = evaluate_model(path, column, pairs, max_k)
+    else:
+        metrics = evaluate_agent(path, column, pairs, max_k, load(guard) if guard else None, fallback)
+    return {"agent": label, "environment": column.name, "seed": seed, **metrics}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -537,24 +558,33 @@ def main(argv: list[str] | None = None) -> int:
         if args.guard and not Path(args.guard).is_file():
             raise BeamlineError(f"--guard {args.guard}: no such beamline file")
         check_guard_options(args.guard, args.guard_fallback)
-        guard = load(args.guard) if args.guard else None
         guard_label = " + guard + model fallback" if args.guard_fallback else " + guard"
         pairs_n = 8 if args.quick else args.pairs
-        rows = []
-        for column in columns(paths, args.max_k, args.machine):
+        setting = (args.system, args.calibration_samples, args.max_k, args.machine)
+        environments = columns(paths, args.max_k, args.machine)
+        dof_names = environments[0].task.backend.beamline.dof_names
+        for checkpoint in agents.values():  # every input checked here, before any cell runs (in a worker or not)
+            if load_agent(checkpoint)[1]["dof_names"] != dof_names:
+                raise BeamlineError(f"{checkpoint}: its DOFs are not {args.system}'s")
+        for model in models.values():
+            if load(model).dof_names != dof_names:
+                raise BeamlineError(f"{model}: its DOFs are not {args.system}'s")
+        if args.guard:
+            load(args.guard)
+        cells = []
+        for index, column in enumerate(environments):
             for seed in args.seeds:
                 pairs = evaluation_pairs(column.task, pairs_n, seed)
                 for label, checkpoint in agents.items():
-                    metrics = evaluate_agent(checkpoint, column, pairs, args.max_k)
-                    rows.append({"agent": label, "environment": column.name, "seed": seed, **metrics})
-                    if guard is not None:
-                        metrics = evaluate_agent(checkpoint, column, pairs, args.max_k, guard, args.guard_fallback)
-                        row = {"agent": label + guard_label, "environment": column.name, "seed": seed}
-                        rows.append(row | metrics)
+                    cells.append((setting, index, seed, pairs, label, checkpoint, "agent", None, False))
+                    if args.guard:
+                        guarded_cell = (label + guard_label, checkpoint, "agent", args.guard, args.guard_fallback)
+                        cells.append((setting, index, seed, pairs, *guarded_cell))
                 for label, model in models.items():
-                    metrics = evaluate_model(model, column, pairs, args.max_k)
-                    rows.append({"agent": label, "environment": column.name, "seed": seed, **metrics})
-        rows = average_seeds(rows)
+                    cells.append((setting, index, seed, pairs, label, model, "model", None, False))
+        if ray_available(args.workers, args.address):
+            print(f"{len(cells)} cells as Ray tasks ({args.address or f'{args.workers} local CPUs'})", flush=True)
+        rows = average_seeds(map_cells(matrix_cell, cells, args.workers, args.address))
     except OpticsTwinError as error:
         return error_exit(error)
     out = Path(args.out or f"results/transfer/{args.system}")
@@ -597,5 +627,7 @@ def average_seeds(rows: list[dict]) -> list[dict]:
     return out
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+if __name__ == "__main__":  # run as rl.transfer, not __main__: Ray workers import the cells' functions by name
+    from rl.transfer import main as module_main
+
+    sys.exit(module_main())

@@ -1,5 +1,7 @@
 """The sim-to-real protocol: a split that cannot leak, its metrics, the machine's camera, the matrix."""
 
+import importlib.util
+
 import numpy as np
 import pytest
 import yaml
@@ -83,24 +85,13 @@ def test_the_matrix_runs_on_quick_settings_and_writes_its_table(tmp_path, monkey
     monkeypatch.chdir(REPO)
     out = tmp_path / "matrix"
     agent = "checkpoints/agents/system1_paper_recipe_attention.pt"
-    code = main(
-        [
-            "matrix",
-            "--quick",
-            "--max-k",
-            "3",
-            "--agents",
-            f"nominal={agent}",
-            "--models",
-            "model=beamlines/system1_calibrated_300.yaml",
-            "--guard",
-            "beamlines/system1_calibrated_300.yaml",
-            "--guard-fallback",
-            "--out",
-            str(out),
-        ]
-    )
-    assert code == 0
+    args = ["matrix", "--quick", "--max-k", "3", "--agents", f"nominal={agent}"]
+    args += ["--models", "model=beamlines/system1_calibrated_300.yaml"]
+    args += ["--guard", "beamlines/system1_calibrated_300.yaml", "--guard-fallback"]
+    assert main([*args, "--out", str(out)]) == 0
+    if importlib.util.find_spec("ray"):  # the same cells as Ray tasks on two workers: the same table
+        assert main([*args, "--workers", "2", "--out", str(tmp_path / "ray")]) == 0
+        assert (tmp_path / "ray" / "matrix.csv").read_text() == (out / "matrix.csv").read_text()
     table = (out / "matrix.md").read_text()
     for name in (
         "nominal twin",
