@@ -77,6 +77,8 @@ def build_parser() -> cli.Parser:
         help="with --guard: where the guard would hold the policy still, take the model-based aligner's move",
     )
     parser.add_argument("--paper-figures", default="data/reference/paper_table1.csv", help="the paper's Table 1 (CSV)")
+    parser.add_argument("--workers", type=cli.positive_int, default=1, help="cells at once, as Ray tasks")
+    parser.add_argument("--address", help="a running Ray cluster to spread the cells over")
     return parser
 
 
@@ -85,7 +87,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         check_guard_options(args.guard, args.guard_fallback)
         rows, system = score_checkpoints(
-            args.checkpoints, args.pair_seeds, args.pairs, args.max_steps, args.guard, args.guard_fallback
+            args.checkpoints,
+            args.pair_seeds,
+            args.pairs,
+            args.max_steps,
+            args.guard,
+            args.guard_fallback,
+            workers=args.workers,
+            address=args.address,
         )
     except OpticsTwinError as error:
         return error_exit(error)

@@ -90,38 +90,53 @@ def score_checkpoints(
     max_steps: int,
     guard: str | None = None,
     fallback: bool = False,
+    workers: int | None = None,
+    address: str | None = None,
 ) -> tuple[list[dict], str]:
     """Held-out figures of agent checkpoints: one row per checkpoint and pair seed (coverage and avg(k) at
     each epsilon of :data:`HELD_OUT_EPSILONS`, and beam lost), and the beamline's name. With ``guard`` (a
     beamline YAML), every policy's moves pass a sensor guard with that model (rl.aligners.guard), as
     ``rl.transfer matrix --guard`` does; ``fallback``: one that falls back on the model-based aligner where
-    it would hold the policy still."""
+    it would hold the policy still. ``workers`` / ``address``: the cells (checkpoint x pair seed) as Ray
+    tasks (:func:`rl.parallel.map_cells`), the same rows as serially."""
     from rl.checkpoints import load_agent
+    from rl.parallel import map_cells
 
-    loaded = [load_agent(path) for path in checkpoints]
+    loaded = [load_agent(path) for path in checkpoints]  # every file checked here, before any cell runs
     hashes = {saved["beamline_sha256"] for _, saved in loaded}
     if len(hashes) > 1:
         raise BeamlineError(f"{checkpoints}: the checkpoints were trained on different beamlines")
     config = loaded[0][1]["config"]
-    task = AlignmentTask(make_backend(config["backend"], config["beamline"], config.get("surrogate")))
-    guard_model = load_beamline(guard) if guard else None
-    rows = []
-    for seed in pair_seeds:
-        episodes = evaluation_pairs(task, pairs, seed)
-        for path, (agent, saved) in zip(checkpoints, loaded, strict=True):
-            aligner: Aligner = PolicyAligner(agent, PolicyView.of(saved["config"]))
-            if guard_model is not None:
-                aligner = guarded(aligner, guard_model, fallback=fallback)
-            with torch.no_grad():
-                result = run_aligner(aligner, task, episodes, max_steps, 0.0)
-            row = {"checkpoint": path, "kind": saved["agent_kind"], "pair_seed": seed}
-            for eps in HELD_OUT_EPSILONS:  # one run without an early stop scores both: an episode ends at its first hit
-                coverage, avg_k, _ = coverage_and_avg_k(result.history, eps, max_steps)
-                hit = result.history.min(axis=1) <= eps
-                row[f"coverage_{eps}"], row[f"avg_k_{eps}"] = coverage, avg_k
-                row[f"beam_lost_{eps}"] = float((result.lost & ~hit).mean())  # lost before the episode's end
-            rows.append(row)
-    return rows, task.backend.beamline.name
+    machine = (config["backend"], config["beamline"], config.get("surrogate"))
+    task = AlignmentTask(make_backend(*machine))
+    if guard:
+        load_beamline(guard)
+    cells = [
+        (machine, path, seed, evaluation_pairs(task, pairs, seed), max_steps, guard, fallback)
+        for seed in pair_seeds
+        for path in checkpoints
+    ]
+    return map_cells(score_cell, cells, workers, address), task.backend.beamline.name
+
+
+def score_cell(machine: tuple, path: str, seed: int, episodes, max_steps: int, guard: str | None, fallback: bool):
+    """One checkpoint on one pair seed's episodes (see :func:`score_checkpoints`), from plain values."""
+    from rl.checkpoints import load_agent
+
+    agent, saved = load_agent(path)
+    task = AlignmentTask(make_backend(*machine))
+    aligner: Aligner = PolicyAligner(agent, PolicyView.of(saved["config"]))
+    if guard:
+        aligner = guarded(aligner, load_beamline(guard), fallback=fallback)
+    with torch.no_grad():
+        result = run_aligner(aligner, task, episodes, max_steps, 0.0)
+    row = {"checkpoint": path, "kind": saved["agent_kind"], "pair_seed": seed}
+    for eps in HELD_OUT_EPSILONS:  # one run without an early stop scores both: an episode ends at its first hit
+        coverage, avg_k, _ = coverage_and_avg_k(result.history, eps, max_steps)
+        hit = result.history.min(axis=1) <= eps
+        row[f"coverage_{eps}"], row[f"avg_k_{eps}"] = coverage, avg_k
+        row[f"beam_lost_{eps}"] = float((result.lost & ~hit).mean())  # lost before the episode's end
+    return row
 
 
 def build_parser() -> cli.Parser:

@@ -4,6 +4,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from benchmarks.seed_spread import main, spread
 from rl.evaluate import main as evaluate_main
@@ -65,3 +66,13 @@ def test_the_guard_vets_every_policy_move(capsys, tmp_path):
     assert "falling back on the model-based aligner" in capsys.readouterr().out
     assert main([path, "--pairs", "4", "--guard-fallback"]) == 2
     assert "--guard-fallback needs --guard" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_the_scores_on_two_ray_workers_are_the_serial_ones():
+    pytest.importorskip("ray")
+    from rl.evaluate import score_checkpoints
+
+    paths = [str(AGENTS / "system1_paper_recipe_attention.pt"), str(AGENTS / "system1_agent.pt")]
+    serial = score_checkpoints(paths, [3, 4], pairs=10, max_steps=4)
+    assert score_checkpoints(paths, [3, 4], pairs=10, max_steps=4, workers=2) == serial
