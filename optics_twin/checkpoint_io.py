@@ -111,6 +111,19 @@ def atomic_write_text(path: str | Path, text: str) -> None:
     atomic_write(path, lambda tmp: Path(tmp).write_text(text))
 
 
+def atomic_write_rows(path: str | Path, rows: list[dict]) -> None:
+    """:func:`atomic_write` of a CSV table: a header from the first row's keys, then every row."""
+    import csv
+
+    def write(tmp):
+        with open(tmp, "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+
+    atomic_write(path, write)
+
+
 def save_checkpoint(path: str | Path, payload: dict) -> dict:
     """Write ``payload`` (with its digest added) to ``path`` atomically; return what was written."""
     payload = plain(dict(payload))

@@ -35,8 +35,8 @@ from tqdm import tqdm
 from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.beamline import load
-from optics_twin.checkpoint_io import check_same_beamline
-from optics_twin.errors import OpticsTwinError, error_exit
+from optics_twin.checkpoint_io import atomic_write, atomic_write_rows, atomic_write_text, check_same_beamline
+from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from optics_twin.extras import require_baselines
 from optics_twin.randomize import PerturbedBackend, RandomizationSpec
 from optics_twin.schema import BeamlineError
@@ -220,7 +220,7 @@ def plot_coverage(curves: dict, path: Path, title: str) -> None:
     axes[0].set_ylim(0, 1.02)
     axes[-1].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=120))  # whole or not at all
 
 
 ALIGNERS = ("LM-Broyden", "model")
@@ -398,21 +398,22 @@ def main(argv: list[str] | None = None) -> int:
         [k for k in MAX_KS if k <= args.max_k] or [args.max_k],
         seconds_per_episode={k: seconds[k] / episodes[k] for k in seconds},
     )
-    with open(out / "table.csv", "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
     title = f"{beamline.name}, {args.backend}" + (f" ({Path(args.surrogate).name})" if args.surrogate else "")
     if args.perturb:
         title += f", perturbed by {Path(args.perturb).name} (machine seed {args.machine_seed})"
     paper = read_paper_figures(Path(args.paper_figures) if args.paper_figures else None, beamline.name)
-    (out / "table.md").write_text(markdown_table(rows, paper, title))
-    plot_coverage(curves, out / "coverage.png", title)
     command = "python -m rl.benchmark " + shlex.join(argv if argv is not None else sys.argv[1:])
-    (out / "command.txt").write_text(
-        f"{command}\n# {len(args.seeds)} seeds x {args.pairs} pairs"
-        f"{f' (BO and TuRBO on {args.slow_pairs})' if args.slow_pairs else ''}, {elapsed:.0f} s\n"
-    )
+    try:  # each file whole or not at all; a full disk is one line
+        atomic_write_rows(out / "table.csv", rows)
+        atomic_write_text(out / "table.md", markdown_table(rows, paper, title))
+        plot_coverage(curves, out / "coverage.png", title)
+        atomic_write_text(
+            out / "command.txt",
+            f"{command}\n# {len(args.seeds)} seeds x {args.pairs} pairs"
+            f"{f' (BO and TuRBO on {args.slow_pairs})' if args.slow_pairs else ''}, {elapsed:.0f} s\n",
+        )
+    except OSError as error:
+        return error_exit(UsageError(f"{out}: cannot write the results ({error.strerror}); no file was cut short"))
     print((out / "table.md").read_text())
     print(f"wrote {out}/table.csv, table.md, coverage.png ({elapsed:.0f} s)")
     return 0

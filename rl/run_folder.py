@@ -156,11 +156,32 @@ def check(run_dir: Path, config: dict, resume: bool, overwrite: bool, saved: dic
             raise BeamlineError(f"--resume {run_dir}: cannot change {text}; start a new run instead")
         if not (run_dir / "last.pt").is_file() or not (run_dir / "buffer.npz").is_file():
             raise BeamlineError(f"--resume {run_dir}: no checkpoint to resume from yet (last.pt and buffer.npz)")
+        if (run_dir / "metrics.csv").exists():
+            metric_rows(run_dir / "metrics.csv")  # readable before anything is written
     elif holds_a_run(run_dir) and not overwrite:
         raise BeamlineError(
             f"{run_dir} already holds a training run: continue it with --resume {run_dir}, or start afresh "
             "there with --overwrite (which deletes it), or choose another --run-dir"
         )
+
+
+MAX_METRICS_BYTES = 512 * 1024**2  # a run logs a few kB per 1 000 steps
+
+
+def metric_rows(path: Path) -> list[dict]:
+    """The rows of a run's ``metrics.csv`` that carry a step (others are dropped); a file that is not a CSV
+    table of text (binary, a field beyond csv's limit, hundreds of MB) is a :class:`CheckpointError`."""
+    from optics_twin.errors import CheckpointError
+
+    if path.stat().st_size > MAX_METRICS_BYTES:
+        raise CheckpointError(f"{path}: {path.stat().st_size / 1e6:.0f} MB is not a run's metrics table")
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            return [r for r in csv.DictReader(f) if (r.get("step") or "").isdigit()]
+    except (csv.Error, UnicodeDecodeError, ValueError) as error:
+        raise CheckpointError(
+            f"{path}: not a metrics table this project writes ({str(error)[:100]}); move it aside to resume"
+        ) from None
 
 
 def save_buffer(path: Path, state: dict) -> None:
@@ -196,8 +217,7 @@ class RunLog:
 
     def _truncate(self, step: int) -> None:
         """Keep only the rows logged up to the checkpoint being resumed (and a well-formed header)."""
-        with open(self.csv_path, newline="") as f:
-            rows = [r for r in csv.DictReader(f) if r.get("step", "").isdigit() and int(r["step"]) <= step]
+        rows = [r for r in metric_rows(self.csv_path) if int(r["step"]) <= step]
 
         def write(tmp):
             with open(tmp, "w", newline="") as f:

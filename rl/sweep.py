@@ -43,7 +43,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from optics_twin import cli
-from optics_twin.checkpoint_io import atomic_write_text
+from optics_twin.checkpoint_io import atomic_write, atomic_write_rows, atomic_write_text
 from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from optics_twin.schema import read_yaml
 from rl.evaluate import HELD_OUT_EPSILONS
@@ -243,10 +243,7 @@ def summarise(spec: SweepSpec, trials: list[Trial], out: Path) -> list[dict]:
         ]
         lines.append(f"| {row['recipe']} | {row['seeds']} | " + " | ".join(cells) + " |")
     atomic_write_text(out / "table.md", "\n".join(lines) + "\n")
-    with open(out / "table.csv", "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    atomic_write_rows(out / "table.csv", rows)
     plot_curves(trials, out / "curves.png", spec.name)
     return rows
 
@@ -276,7 +273,7 @@ def plot_curves(trials: list[Trial], path: Path, name: str) -> None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110))  # whole or not at all
     plt.close(fig)
 
 

@@ -35,7 +35,7 @@ from tqdm import tqdm
 from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.beamline import Beamline
-from optics_twin.checkpoint_io import check_same_beamline
+from optics_twin.checkpoint_io import atomic_write, check_same_beamline
 from optics_twin.errors import CheckpointError, OpticsTwinError, UsageError, error_exit
 from optics_twin.npz import load_arrays
 from optics_twin.schema import BeamlineError
@@ -456,7 +456,7 @@ def plot_learning_curves(
     ax.legend(fontsize=8, loc="lower right")
     ax.set_title(title or Path(run_dirs[0]).name)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=120))  # whole or not at all
     return path
 
 

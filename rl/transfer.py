@@ -41,7 +41,6 @@ the calibrated twin's, beside the twin's residual on the calibration part (never
 
 from __future__ import annotations
 
-import csv
 import hashlib
 import shlex
 import sys
@@ -55,6 +54,7 @@ import torch
 from optics_twin import cli
 from optics_twin.backends import RaytraceBackend, SurrogateBackend
 from optics_twin.beamline import Beamline, load
+from optics_twin.checkpoint_io import atomic_write, atomic_write_rows, atomic_write_text
 from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from optics_twin.reference import Dataset, read_dataset
 from optics_twin.schema import BeamlineError
@@ -413,7 +413,7 @@ def plot(rows: list[dict], path: Path, system: str) -> None:
     handles, labels = axes[0].get_legend_handles_labels()  # below the panels, where it hides no bar
     fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7, title="trained on", title_fontsize=8)
     fig.tight_layout(rect=(0, 0.05 + 0.045 * legend_rows, 1, 1))
-    fig.savefig(path, dpi=120)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=120))  # whole or not at all
 
 
 def build_parser() -> cli.Parser:
@@ -589,16 +589,16 @@ def main(argv: list[str] | None = None) -> int:
         return error_exit(error)
     out = Path(args.out or f"results/transfer/{args.system}")
     out.mkdir(parents=True, exist_ok=True)
-    if rows:
-        with open(out / "matrix.csv", "w", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
-        (out / "matrix.md").write_text(markdown(rows, args.system, pairs_n, args.seeds))
-        plot(rows, out / "matrix.png", args.system)
-        print((out / "matrix.md").read_text())
     command = "python -m rl.transfer " + shlex.join(argv if argv is not None else sys.argv[1:])
-    (out / "command.txt").write_text(f"{command}\n# {time.perf_counter() - started:.0f} s\n")
+    try:  # each file whole or not at all; a full disk is one line
+        if rows:
+            atomic_write_rows(out / "matrix.csv", rows)
+            atomic_write_text(out / "matrix.md", markdown(rows, args.system, pairs_n, args.seeds))
+            plot(rows, out / "matrix.png", args.system)
+            print((out / "matrix.md").read_text())
+        atomic_write_text(out / "command.txt", f"{command}\n# {time.perf_counter() - started:.0f} s\n")
+    except OSError as error:
+        return error_exit(UsageError(f"{out}: cannot write the results ({error.strerror}); no file was cut short"))
     print(f"wrote {out}/" + ("matrix.csv, matrix.md, matrix.png, " if rows else "") + "command.txt")
     return 0
 

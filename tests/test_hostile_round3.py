@@ -404,3 +404,57 @@ def test_kill_9_during_checkpoint_saves_leaves_a_checkpoint_that_loads(tmp_path)
         assert saved["n"] >= 1 and bool((saved["w"] == float(saved["n"])).all())
     leftovers = [p.name for p in tmp_path.iterdir() if p.name != "state.pt"]
     assert all(name.startswith(".state.pt.") and name.endswith(".tmp") for name in leftovers)  # never the path
+
+
+@pytest.mark.slow
+def test_a_full_disk_during_a_benchmarks_results_is_one_line_and_cuts_no_file_short(tmp_path):
+    """rl.benchmark writes its table, plot and command atomically: with 3 kB of disk left, some are written
+    whole, the rest not at all, and the failure is one line (it was an OSError traceback after a cut file)."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import resource, signal, sys\n"
+        "signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n"
+        "from rl.benchmark import main\n"
+        "resource.setrlimit(resource.RLIMIT_FSIZE, (3000, 3000))\n"
+        "sys.exit(main(sys.argv[1:]))\n"
+    )
+    out = tmp_path / "bench"
+    done = subprocess.run(
+        [sys.executable, "-c", script, "--methods", "NM", "--quick", "--out", str(out)],
+        cwd=REPO,
+        env={**os.environ, "OMP_NUM_THREADS": "1"},
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert done.returncode == 2 and "cannot write the results" in done.stderr, done.stderr[-800:]
+    assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr[-800:]
+    written = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert not [name for name in written if name.endswith(".tmp")]  # no temporary file left behind
+    if "coverage.png" in written:
+        assert written["coverage.png"].endswith(b"IEND\xaeB`\x82")  # a whole PNG
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "content, says",
+    [
+        (b"step,kind\n" + b"1," + b"x" * 200_000 + b"\n", "not a metrics table"),
+        (b"\xff\xfe\x00garbage", "not a metrics"),
+    ],
+)
+def test_a_damaged_metrics_table_is_refused_on_resume_before_anything_is_written(content, says, tmp_path, capsys):
+    from rl.train import main, train
+
+    run = tmp_path / "run"
+    train(tiny_train_config(run))
+    (run / "metrics.csv").write_bytes(content)
+    files = {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()}
+    capsys.readouterr()
+    assert main(["--resume", str(run), "--total-steps", "480"]) == 2
+    err = capsys.readouterr().err
+    assert says in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()} == files
