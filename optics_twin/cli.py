@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -216,6 +217,8 @@ def output_file(text: str) -> str:
         ancestor = ancestor.parent
     if not ancestor.is_dir():
         raise argparse.ArgumentTypeError(f"{text}: its folder cannot be created, {ancestor} is a file")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"{text}: cannot write into {ancestor} (read-only or not ours)")
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -257,11 +260,13 @@ def output_folder(text: str) -> str:
     path = Path(text)
     if path.exists() and not path.is_dir():
         raise argparse.ArgumentTypeError(f"{text}: exists and is not a folder")
-    parent = path.resolve().parent
+    parent = path.resolve() if path.is_dir() else path.resolve().parent
     while not parent.exists():
         parent = parent.parent
     if not parent.is_dir():
         raise argparse.ArgumentTypeError(f"{text}: cannot be created under {parent}")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"{text}: cannot write into {parent} (read-only or not ours)")
     return text
 
 

@@ -66,3 +66,23 @@ def test_an_output_file_that_exists_needs_overwrite(tmp_path, capsys):
     assert frame.read_bytes() == b"a result of an earlier run"
     assert trace([str(REPO / "beamlines" / "system1.yaml"), "--frame", str(frame), "--overwrite"]) == 0
     assert frame.read_bytes() != b"a result of an earlier run"
+
+
+def test_a_read_only_output_folder_is_one_line_before_any_work(tmp_path, monkeypatch, capsys):
+    """(As root every folder is writable, so the read-only folder is simulated at os.access.)"""
+    import os
+
+    from optics_twin import cli
+    from optics_twin.trace import main as trace
+
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    real = os.access
+    monkeypatch.setattr(cli.os, "access", lambda p, mode: False if str(p) == str(locked) else real(p, mode))
+    for option, name in (("--frame", "f.png"), ("--save", "r.rrd")):
+        with pytest.raises(SystemExit) as refused:
+            trace([str(REPO / "beamlines" / "system1.yaml"), option, str(locked / name)])
+        assert refused.value.code == 2
+        err = capsys.readouterr().err
+        assert "cannot write into" in err and len(err.strip().splitlines()) == 1, err
+    assert list(locked.iterdir()) == []
