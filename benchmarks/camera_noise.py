@@ -65,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--epsilon", type=cli.positive_float, nargs="+", default=[0.05, 0.1], help="success threshold, mm"
     )
     parser.add_argument("--max-steps", type=cli.positive_int, default=10)
-    parser.add_argument("--out", required=True, type=cli.output_folder, help="folder for noise.csv/md/png")
+    parser.add_argument("--out", required=True, type=cli.results_folder, help="folder for noise.csv/md/png")
     return parser
 
 

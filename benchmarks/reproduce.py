@@ -247,6 +247,8 @@ def main(argv: list[str] | None = None) -> int:
     default = Path("runs/reproduce") / (args.name + ("_quick" if args.quick else ""))
     out = Path("results") / table.folder if args.into_results else Path(args.out or default)
     module, command_args = command(args.name, args.quick, out)
+    if out.is_dir() and "--overwrite" in importlib.import_module(module).build_parser()._option_string_actions:
+        command_args = [*command_args, "--overwrite"]  # regenerating a table is what this command is for
     print(f"python -m {module} " + " ".join(repr(a) if " " in a else a for a in command_args))
     for note in table.notes:
         print(f"note: {note}")

@@ -57,7 +57,7 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--pairs", type=cli.positive_int, default=300)
     parser.add_argument("--seed", type=cli.seed, default=0)
     parser.add_argument("--size-readout", choices=["as-is", "none"], default="as-is")
-    parser.add_argument("--out", type=cli.output_folder, help="folder for swap.md and swap.csv")
+    parser.add_argument("--out", type=cli.results_folder, help="folder for swap.md and swap.csv")
     return parser
 
 

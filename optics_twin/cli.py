@@ -41,7 +41,8 @@ class Parser(argparse.ArgumentParser):
 
     def add_argument(self, *args, **kwargs):
         action = super().add_argument(*args, **kwargs)
-        if getattr(action.type, "writes_file", False) and "--overwrite" not in self._option_string_actions:
+        writes = getattr(action.type, "writes_file", False) or getattr(action.type, "writes_folder", False)
+        if writes and "--overwrite" not in self._option_string_actions:
             super().add_argument(
                 "--overwrite", action="store_true", help="replace files the output options name if they exist"
             )
@@ -57,6 +58,12 @@ class Parser(argparse.ArgumentParser):
                 inputs |= {Path(v).resolve() for v in values if isinstance(v, str) and Path(v).is_file()}
         for action in self._actions:
             value = getattr(namespace, action.dest, None)
+            if getattr(action.type, "writes_folder", False) and value is not None and not namespace.overwrite:
+                if Path(value).is_dir() and any(p.is_file() for p in Path(value).iterdir()):
+                    self.error(
+                        f"{action.option_strings[0]} {value}: holds results already; pass --overwrite to replace "
+                        "them, or name a new folder"
+                    )
             if not getattr(action.type, "writes_file", False) or value is None:
                 continue
             option = action.option_strings[0] if action.option_strings else action.dest
@@ -253,6 +260,15 @@ def output_file_of(*suffixes: str):
     check.__name__ = "output_file_of"
     setattr(check, "writes_file", True)  # noqa: B010  (Parser: an existing file needs --overwrite)
     return check
+
+
+def results_folder(text: str) -> str:
+    """:func:`output_folder` for a command's results (tables, plots): :class:`Parser` refuses one that already
+    holds files unless ``--overwrite`` is given."""
+    return output_folder(text)
+
+
+results_folder.writes_folder = True  # type: ignore[attr-defined]
 
 
 def output_folder(text: str) -> str:

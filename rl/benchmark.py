@@ -262,7 +262,7 @@ def build_parser() -> cli.Parser:
         help="small defaults for CI: 4 pairs (slow methods 1), 1 seed, max(k) 10, populations of 6",
     )
     parser.add_argument(
-        "--out", type=cli.output_folder, help="output folder (default: a new runs/benchmark/<beamline>_<machine>[-N])"
+        "--out", type=cli.results_folder, help="output folder (default: a new runs/benchmark/<beamline>_<machine>[-N])"
     )
     parser.add_argument("--paper-figures", default="data/reference/paper_table1.csv", help="the paper's Table 1 (CSV)")
     parser.add_argument(

@@ -455,7 +455,7 @@ def build_parser() -> cli.Parser:
     parser.add_argument("--pairs", type=cli.positive_int, default=500, help="(initial, target) pairs per seed")
     parser.add_argument("--seeds", type=cli.seed, nargs="+", default=[0], help="seeds of the pairs")
     parser.add_argument("--max-k", type=cli.positive_int, default=max(MAX_KS), help="steps per episode")
-    parser.add_argument("--out", type=cli.output_folder, help="output folder (default results/transfer/<system>)")
+    parser.add_argument("--out", type=cli.results_folder, help="output folder (default results/transfer/<system>)")
     parser.add_argument("--quick", action="store_true", help="tiny settings for CI")
     parser.add_argument("--workers", type=cli.positive_int, default=1, help="matrix: cells at once, as Ray tasks")
     parser.add_argument("--address", help="matrix: a running Ray cluster to spread the cells over")

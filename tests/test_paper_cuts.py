@@ -86,3 +86,16 @@ def test_a_read_only_output_folder_is_one_line_before_any_work(tmp_path, monkeyp
         err = capsys.readouterr().err
         assert "cannot write into" in err and len(err.strip().splitlines()) == 1, err
     assert list(locked.iterdir()) == []
+
+
+def test_a_results_folder_that_holds_results_needs_overwrite(tmp_path, capsys):
+    from rl.benchmark import build_parser
+
+    folder = tmp_path / "table"
+    folder.mkdir()
+    (folder / "table.csv").write_text("earlier,results\n")
+    with pytest.raises(SystemExit) as refused:
+        build_parser().parse_args(["--quick", "--methods", "NM", "--out", str(folder)])
+    assert refused.value.code == 2 and "holds results already" in capsys.readouterr().err
+    assert build_parser().parse_args(["--methods", "NM", "--out", str(folder), "--overwrite"]).overwrite
+    assert build_parser().parse_args(["--methods", "NM", "--out", str(tmp_path / "new")]).out
