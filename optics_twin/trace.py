@@ -36,11 +36,11 @@ def parse_settings(items: list[str]) -> dict[str, float]:
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or "." not in key:
-            raise BeamlineError(f"--set {item!r}: expected ELEMENT.FIELD=VALUE, e.g. m1.tilt_x=0.05")
+            raise UsageError(f"--set {item!r}: expected ELEMENT.FIELD=VALUE, e.g. m1.tilt_x=0.05")
         try:
             settings[key.strip()] = settings.get(key.strip(), 0.0) + float(value)
         except ValueError:
-            raise BeamlineError(f"--set {item!r}: {value!r} is not a number") from None
+            raise UsageError(f"--set {item!r}: {value!r} is not a number") from None
     return settings
 
 
@@ -169,7 +169,7 @@ def write_frame(
 
         matplotlib.image.imsave(path, image[::-1], cmap="gray", vmin=0, vmax=4095, origin="upper")
     else:
-        raise BeamlineError(f"--frame {path}: give a .png, .tiff or .npy file")
+        raise UsageError(f"--frame {path}: give a .png, .tiff or .npy file")
 
 
 def sensitivity(

@@ -39,7 +39,6 @@ from optics_twin.checkpoint_io import atomic_write, atomic_write_rows, atomic_wr
 from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from optics_twin.extras import require_baselines
 from optics_twin.randomize import PerturbedBackend, RandomizationSpec
-from optics_twin.schema import BeamlineError
 from rl.aligners.policy import PolicyView
 from rl.baselines import METHODS, BaselineSettings, coverage_and_avg_k, run_method
 from rl.checkpoints import load_agent
@@ -314,7 +313,7 @@ def build_machine(machine: Machine) -> tuple[AlignmentTask, object, str]:
     label = environment_label(machine.backend, machine.surrogate)
     if machine.perturb:
         if machine.backend != "raytrace":
-            raise BeamlineError("--perturb: the perturbed machine is a traced one (use --backend raytrace)")
+            raise UsageError("--perturb: the perturbed machine is a traced one (use --backend raytrace)")
         spec = RandomizationSpec.read(machine.perturb)
         backend = PerturbedBackend(beamline, spec, seed=machine.machine_seed)
         label = f"perturbed-{machine.machine_seed}"

@@ -31,9 +31,8 @@ from optics_twin import cli
 from optics_twin.backends import RaytraceBackend
 from optics_twin.beamline import load
 from optics_twin.camera import CameraModel
-from optics_twin.errors import OpticsTwinError, error_exit
+from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from optics_twin.extras import require
-from optics_twin.schema import BeamlineError
 from rl.aligners import ALIGNER_METHODS, make_aligner
 from rl.env import AlignmentTask
 from rl.evaluate import evaluation_pairs
@@ -145,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
     method = args.method or ("agent" if args.agent else "gradient")
     try:
         if method == "agent" and not args.agent:
-            raise BeamlineError("--method agent needs --agent CHECKPOINT")
+            raise UsageError("--method agent needs --agent CHECKPOINT")
         require("bluesky", "rl.bluesky_demo")
         from bluesky import RunEngine
 
@@ -162,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
         starts, _, targets = evaluation_pairs(task, args.episodes, args.seed)  # as rl.evaluate draws them
         if args.dry_run:
             if method == "blop":
-                raise BeamlineError("--dry-run shows the align plan's moves; blop's agent has no dry run here")
+                raise UsageError("--dry-run shows the align plan's moves; blop's agent has no dry run here")
             from bluesky.simulators import summarize_plan
 
             aligner = make_aligner(method, beamline, args.agent)

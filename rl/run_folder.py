@@ -153,9 +153,9 @@ def check(run_dir: Path, config: dict, resume: bool, overwrite: bool, saved: dic
         conflicts = {k: (saved.get(k), config.get(k)) for k in IDENTITY if saved.get(k) != config.get(k)}
         if conflicts:
             text = ", ".join(f"--{k.replace('_', '-')} {n!r} (the run has {o!r})" for k, (o, n) in conflicts.items())
-            raise BeamlineError(f"--resume {run_dir}: cannot change {text}; start a new run instead")
+            raise UsageError(f"--resume {run_dir}: cannot change {text}; start a new run instead")
         if not (run_dir / "last.pt").is_file() or not (run_dir / "buffer.npz").is_file():
-            raise BeamlineError(f"--resume {run_dir}: no checkpoint to resume from yet (last.pt and buffer.npz)")
+            raise UsageError(f"--resume {run_dir}: no checkpoint to resume from yet (last.pt and buffer.npz)")
         if (run_dir / "metrics.csv").exists():
             metric_rows(run_dir / "metrics.csv")  # readable before anything is written
     elif holds_a_run(run_dir) and not overwrite:

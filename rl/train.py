@@ -408,9 +408,9 @@ def wider_camera(config: TrainConfig) -> TrainingCamera:
     from optics_twin.beamline import load
 
     if config.camera_scale < 1.0:
-        raise BeamlineError(f"--camera-scale {config.camera_scale}: a training camera can only be wider (>= 1)")
+        raise UsageError(f"--camera-scale {config.camera_scale}: a training camera can only be wider (>= 1)")
     if config.backend != "raytrace":
-        raise BeamlineError("--camera-scale needs --backend raytrace (a surrogate has no camera to widen)")
+        raise UsageError("--camera-scale needs --backend raytrace (a surrogate has no camera to widen)")
     real = load(config.beamline)
     width, height = real.detector.width, real.detector.height
     options = {"start_window": (width / 2, height / 2), "lost_penalty": -(width + height)}
@@ -615,7 +615,7 @@ def parse_args(argv) -> tuple[TrainConfig, bool, bool]:
     if args.resume:
         config_path = Path(args.resume) / "config.json"
         if not config_path.is_file():
-            raise BeamlineError(f"--resume {args.resume}: no training run there (no config.json)")
+            raise UsageError(f"--resume {args.resume}: no training run there (no config.json)")
         config = read_run_config(config_path, args.resume)
     else:
         config = TrainConfig()
@@ -626,11 +626,11 @@ def parse_args(argv) -> tuple[TrainConfig, bool, bool]:
         if getattr(args, f.name) is not None:
             setattr(config.ddpg, f.name, getattr(args, f.name))
     if args.resume and args.overwrite:
-        raise BeamlineError("--resume continues a run and --overwrite deletes it: give one of them")
+        raise UsageError("--resume continues a run and --overwrite deletes it: give one of them")
     if args.resume and args.run_dir and Path(args.run_dir) != Path(args.resume):
-        raise BeamlineError(f"--resume {args.resume} resumes in its own folder; drop --run-dir {args.run_dir}")
+        raise UsageError(f"--resume {args.resume} resumes in its own folder; drop --run-dir {args.run_dir}")
     if config.backend == "surrogate" and not config.surrogate:
-        raise BeamlineError("--backend surrogate needs --surrogate CHECKPOINT")
+        raise UsageError("--backend surrogate needs --surrogate CHECKPOINT")
     if config.lr_anneal_from is not None and config.lr_anneal_from >= config.total_steps:
         raise BeamlineError(
             f"--lr-anneal-from {config.lr_anneal_from}: must be before --total-steps {config.total_steps}"

@@ -76,7 +76,7 @@ REFERENCE = Path("data/reference")  # committed with the repository (its README)
 def split_indices(n: int, calibration_samples: int, seed: int = SPLIT_SEED) -> tuple[np.ndarray, np.ndarray]:
     """The one split: (calibration part, machine part) indices, disjoint, covering all ``n`` samples."""
     if not 0 < calibration_samples < n:
-        raise BeamlineError(f"--calibration-samples {calibration_samples}: must be between 1 and {n - 1}")
+        raise UsageError(f"--calibration-samples {calibration_samples}: must be between 1 and {n - 1}")
     order = np.random.default_rng(seed).permutation(n)
     return np.sort(order[:calibration_samples]), np.sort(order[calibration_samples:])
 
@@ -551,12 +551,12 @@ def main(argv: list[str] | None = None) -> int:
                 )
         agents = dict(item.split("=", 1) for item in args.agents) if args.agents else {}
         if any(not Path(p).is_file() for p in agents.values()):
-            raise BeamlineError(f"--agents: no such checkpoint among {list(agents.values())}")
+            raise UsageError(f"--agents: no such checkpoint among {list(agents.values())}")
         models = dict(item.split("=", 1) for item in args.models) if args.models else {}
         if any(not Path(p).is_file() for p in models.values()):
-            raise BeamlineError(f"--models: no such beamline among {list(models.values())}")
+            raise UsageError(f"--models: no such beamline among {list(models.values())}")
         if args.guard and not Path(args.guard).is_file():
-            raise BeamlineError(f"--guard {args.guard}: no such beamline file")
+            raise UsageError(f"--guard {args.guard}: no such beamline file")
         check_guard_options(args.guard, args.guard_fallback)
         guard_label = " + guard + model fallback" if args.guard_fallback else " + guard"
         pairs_n = 8 if args.quick else args.pairs

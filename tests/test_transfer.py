@@ -8,8 +8,8 @@ import yaml
 
 from optics_twin.backends import SurrogateBackend
 from optics_twin.beamline import load
+from optics_twin.errors import UsageError
 from optics_twin.reference import read_dataset
-from optics_twin.schema import BeamlineError
 from rl.transfer import REFERENCE, Paths, cell_metrics, judges_report, main, split_indices, subset
 from tests.conftest import REPO
 
@@ -22,7 +22,7 @@ def test_the_split_is_reproducible_disjoint_and_complete():
     assert np.array_equal(np.sort(np.r_[a_cal, a_machine]), np.arange(3000))
     other, _ = split_indices(3000, 300, seed=1)
     assert not np.array_equal(other, a_cal)
-    with pytest.raises(BeamlineError, match="calibration-samples"):
+    with pytest.raises(UsageError, match="calibration-samples"):
         split_indices(100, 100)
 
 

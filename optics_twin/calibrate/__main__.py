@@ -30,7 +30,7 @@ from optics_twin.calibrate import (
 from optics_twin.calibrate.data import split
 from optics_twin.calibrate.errors import error_summary, format_summary
 from optics_twin.checkpoint_io import atomic_write_text
-from optics_twin.errors import OpticsTwinError, error_exit
+from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from optics_twin.schema import BeamlineError
 
 
@@ -99,9 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _check(args) -> None:
     if args.rays < 16:
-        raise BeamlineError(f"--rays {args.rays}: need at least 16")
+        raise UsageError(f"--rays {args.rays}: need at least 16")
     if args.iterations < 1 or args.restarts < 0:
-        raise BeamlineError("--iterations must be >= 1 and --restarts >= 0")
+        raise UsageError("--iterations must be >= 1 and --restarts >= 0")
     for path in [args.out, args.json]:
         if path and not Path(path).resolve().parent.is_dir():
             raise BeamlineError(f"{path}: its folder does not exist")
@@ -160,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
         if len(args.beamline) != 1:
             raise BeamlineError(f"expected one beamline file, got {' '.join(args.beamline)}")
         if not args.out:
-            raise BeamlineError("--out CALIBRATED.yaml is required to calibrate")
+            raise UsageError("--out CALIBRATED.yaml is required to calibrate")
         beamline = load(args.beamline[0])
         data = read_dataset(args.data, beamline, args.convention)
         started = time.perf_counter()

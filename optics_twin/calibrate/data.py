@@ -4,19 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from optics_twin.errors import UsageError
 from optics_twin.reference import MIN_SAMPLES
-from optics_twin.schema import BeamlineError
 
 
 def split(n: int, holdout: float, seed: int, max_samples: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Seeded (training, held-out) indices: a fraction ``holdout`` is held out; ``max_samples`` caps training."""
     if not 0.0 <= holdout < 1.0:
-        raise BeamlineError(f"--holdout {holdout}: must be in [0, 1)")
+        raise UsageError(f"--holdout {holdout}: must be in [0, 1)")
     order = np.random.default_rng(seed).permutation(n)
     n_hold = int(round(holdout * n))
     held, train = order[:n_hold], order[n_hold:]
     if max_samples is not None:
         if max_samples < MIN_SAMPLES:
-            raise BeamlineError(f"--max-samples {max_samples}: need at least {MIN_SAMPLES}")
+            raise UsageError(f"--max-samples {max_samples}: need at least {MIN_SAMPLES}")
         train = train[:max_samples]
     return train, held

@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from optics_twin.beamline import Beamline
-from optics_twin.schema import BeamlineError
+from optics_twin.errors import UsageError
 from rl.aligners.model_based import unbounded_sensor
 from rl.env import AlignmentTask
 
@@ -137,7 +137,7 @@ class SensorGuard:
 def check_guard_options(guard, fallback: bool) -> None:
     """The CLIs' rule for ``--guard`` and ``--guard-fallback``: a fallback needs a guard (BeamlineError)."""
     if fallback and not guard:
-        raise BeamlineError("--guard-fallback needs --guard (the fallback moves on the guard's model)")
+        raise UsageError("--guard-fallback needs --guard (the fallback moves on the guard's model)")
 
 
 def guarded(inner, model: Beamline, margin: float = DEFAULT_MARGIN, fallback: bool = False) -> SensorGuard:
