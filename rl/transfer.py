@@ -417,51 +417,59 @@ def plot(rows: list[dict], path: Path, system: str) -> None:
 
 
 def build_parser() -> cli.Parser:
-    """The command-line parser (also used by the docs tests to check every documented command)."""
+    """The command-line parser, one subcommand each (also used by the docs tests to check every documented
+    command): the options a subcommand takes are its own (``python -m rl.transfer matrix --help``)."""
     parser = cli.Parser(prog="python -m rl.transfer", description=__doc__.split("\n\n")[0])
-    parser.add_argument(
-        "command",
-        choices=["prepare", "size-readout", "matrix", "spread", "machine-twin", "judges"],
-        help="make the machine and twin; refit only the twin's size readout (on the calibration part); evaluate; "
-        "size a randomisation spec against the twin's residual; make a traced machine stand-in; or score every "
-        "environment on machine samples it never saw",
-    )
-    parser.add_argument("--system", choices=["system1", "system2"], default="system1", help="which beamline")
-    parser.add_argument("--calibration-samples", type=cli.at_least(10), default=300, help="samples a user measures")
-    parser.add_argument("--agents", nargs="*", default=[], metavar="LABEL=CKPT", help="rows: label=checkpoint")
-    parser.add_argument(
+    common = cli.Parser(add_help=False)
+    common.add_argument("--system", choices=["system1", "system2"], default="system1", help="which beamline")
+    common.add_argument("--calibration-samples", type=cli.at_least(10), default=300, help="samples a user measures")
+    quick = cli.Parser(add_help=False)
+    quick.add_argument("--quick", action="store_true", help="tiny settings for CI")
+    seed = cli.Parser(add_help=False)
+    seed.add_argument("--seed", type=cli.seed, default=0, help="seed of the fits (prepare) or of the draws (spread)")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def command(name: str, what: str, *parents: cli.Parser) -> cli.Parser:
+        return commands.add_parser(name, help=what, description=what, parents=[common, *parents])
+
+    command("prepare", "make the machine stand-in (MLP) and the calibrated twin", quick, seed)
+    command("machine-twin", "make a traced machine stand-in: the drawing calibrated on the machine part", quick, seed)
+    command("size-readout", "refit only the twin's size readout, on the calibration part")
+    command("judges", "score every environment on machine samples it never saw", quick)
+    spread = command("spread", "size a randomisation spec against the twin's residual", seed)
+    spread.add_argument("--spec", default="beamlines/randomization_narrow.yaml", help="randomisation spec")
+    spread.add_argument("--samples", type=cli.positive_int, default=400, help="random configurations")
+    matrix = command("matrix", "evaluate agents and model-based aligners in every environment", quick)
+    matrix.add_argument("--agents", nargs="*", default=[], metavar="LABEL=CKPT", help="rows: label=checkpoint")
+    matrix.add_argument(
         "--models",
         nargs="*",
         default=[],
         metavar="LABEL=BEAMLINE",
         help="rows of the model-based aligner: label=the beamline YAML it uses as its model",
     )
-    parser.add_argument(
+    matrix.add_argument(
         "--guard",
         metavar="BEAMLINE",
         help="also evaluate every agent behind a sensor guard with this beamline as its model (rows 'LABEL + guard')",
     )
-    parser.add_argument(
+    matrix.add_argument(
         "--guard-fallback",
         action="store_true",
         help="the guard rows fall back on the model-based aligner where the guard would hold the agent still",
     )
-    parser.add_argument(
+    matrix.add_argument(
         "--machine",
         choices=["mlp", "twin"],
         default="mlp",
-        help="matrix's machine stand-in: the paper's MLP fitted to the machine part, or the drawing calibrated on it",
+        help="the machine stand-in: the paper's MLP fitted to the machine part, or the drawing calibrated on it",
     )
-    parser.add_argument("--pairs", type=cli.positive_int, default=500, help="(initial, target) pairs per seed")
-    parser.add_argument("--seeds", type=cli.seed, nargs="+", default=[0], help="seeds of the pairs")
-    parser.add_argument("--max-k", type=cli.positive_int, default=max(MAX_KS), help="steps per episode")
-    parser.add_argument("--out", type=cli.results_folder, help="output folder (default results/transfer/<system>)")
-    parser.add_argument("--quick", action="store_true", help="tiny settings for CI")
-    parser.add_argument("--workers", type=cli.positive_int, default=1, help="matrix: cells at once, as Ray tasks")
-    parser.add_argument("--address", help="matrix: a running Ray cluster to spread the cells over")
-    parser.add_argument("--seed", type=cli.seed, default=0, help="seed of the fits in prepare and of spread's draws")
-    parser.add_argument("--spec", default="beamlines/randomization_narrow.yaml", help="randomisation spec, for spread")
-    parser.add_argument("--samples", type=cli.positive_int, default=400, help="random configurations, for spread")
+    matrix.add_argument("--pairs", type=cli.positive_int, default=500, help="(initial, target) pairs per seed")
+    matrix.add_argument("--seeds", type=cli.seed, nargs="+", default=[0], help="seeds of the pairs")
+    matrix.add_argument("--max-k", type=cli.positive_int, default=max(MAX_KS), help="steps per episode")
+    matrix.add_argument("--out", type=cli.results_folder, help="output folder (default results/transfer/<system>)")
+    matrix.add_argument("--workers", type=cli.positive_int, default=1, help="cells at once, as Ray tasks")
+    matrix.add_argument("--address", help="a running Ray cluster to spread the cells over")
     return parser
 
 
