@@ -1,5 +1,6 @@
 """``python -m optics_twin.trace``: the table, the JSON object, --set, and bad options."""
 
+import argparse
 import json
 import subprocess
 import sys
@@ -83,12 +84,23 @@ def test_an_output_files_missing_folder_is_made_and_a_file_in_the_way_is_refused
 
 
 @pytest.mark.parametrize(
-    "module",
-    ["optics_twin.trace", "optics_twin.calibrate.__main__", "rl.train", "rl.evaluate", "rl.benchmark", "rl.transfer"],
+    "module, command",
+    [
+        ("optics_twin.trace", None),
+        ("optics_twin.calibrate.__main__", None),
+        ("rl.train", None),
+        ("rl.evaluate", None),
+        ("rl.benchmark", None),
+        ("rl.transfer", "matrix"),
+        ("rl.transfer", "spread"),
+    ],
 )
-def test_help_shows_a_default_only_where_there_is_one(module):
+def test_help_shows_a_default_only_where_there_is_one(module, command):
     import importlib
 
-    text = importlib.import_module(module).build_parser().format_help()
+    parser = importlib.import_module(module).build_parser()
+    if command:  # a subcommand's own --help
+        parser = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[command]
+    text = parser.format_help()
     assert "(default: None)" not in text
     assert text.count("(default:") >= 1
