@@ -76,3 +76,13 @@ def _torch_default_dtype_is_left_as_found():
     changed = torch.get_default_dtype()
     torch.set_default_dtype(before)
     assert changed == before, f"the test left torch's default dtype at {changed} (was {before})"
+
+
+def each_says_in_one_line(commands: dict, what: str, says: str, path, capsys) -> None:
+    """Every command refuses the file: exit 2, one line with ``says`` and the file's path, no traceback."""
+    for name, command in commands.items():
+        capsys.readouterr()
+        assert command() == 2, (what, name)
+        err = capsys.readouterr().err.strip()
+        assert says in err and str(path) in err, (what, name, err)
+        assert "Traceback" not in err and len(err.splitlines()) == 1, (what, name, err)

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from optics_twin.checkpoint_io import DIGEST_KEY, content_digest
-from tests.conftest import REPO
+from tests.conftest import REPO, each_says_in_one_line
 
 AGENT = REPO / "checkpoints" / "agents" / "system1_agent.pt"
 SYSTEM1 = str(REPO / "beamlines" / "system1.yaml")
@@ -128,12 +128,7 @@ def test_the_shipped_agent_passes_every_command_the_variants_go_through(tmp_path
 def test_a_well_formed_checkpoint_with_a_wrong_field_is_one_line_from_every_command(what, edit, says, tmp_path, capsys):
     checkpoint = tmp_path / "agent.pt"
     write_variant(checkpoint, edit)
-    for name, run in commands(str(checkpoint), tmp_path).items():
-        capsys.readouterr()
-        assert run() == 2, (what, name)
-        err = capsys.readouterr().err.strip()
-        assert says in err and str(checkpoint) in err, (what, name, err)
-        assert "Traceback" not in err and len(err.splitlines()) == 1, (what, name, err)
+    each_says_in_one_line(commands(str(checkpoint), tmp_path), what, says, checkpoint, capsys)
 
 
 SURROGATE = REPO / "checkpoints" / "surrogates" / "system1_twin.pt"
@@ -171,9 +166,4 @@ def test_a_well_formed_surrogate_with_a_wrong_field_is_one_line(what, edit, says
         "surrogate report": lambda: surrogate(["report", str(checkpoint)]),
         "rl.align": lambda: align(["--beamline", SYSTEM1, "--backend", "surrogate", "--surrogate", str(checkpoint)]),
     }
-    for name, run in runs.items():
-        capsys.readouterr()
-        assert run() == 2, (what, name)
-        err = capsys.readouterr().err.strip()
-        assert says in err and str(checkpoint) in err, (what, name, err)
-        assert "Traceback" not in err and len(err.splitlines()) == 1, (what, name, err)
+    each_says_in_one_line(runs, what, says, checkpoint, capsys)

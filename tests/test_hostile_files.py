@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import yaml
 
-from tests.conftest import REPO
+from tests.conftest import REPO, each_says_in_one_line
 
 SYSTEM1 = str(REPO / "beamlines" / "system1.yaml")
 CALIBRATED = str(REPO / "beamlines" / "system1_calibrated.yaml")
@@ -64,12 +64,7 @@ def test_a_wrong_dataset_is_one_line_from_every_command_that_reads_one(what, edi
     edit(data)
     path = tmp_path / "data.npz"
     np.savez(path, **data)
-    for name, command in dataset_commands(path, tmp_path).items():
-        capsys.readouterr()
-        assert command() == 2, (what, name)
-        err = capsys.readouterr().err.strip()
-        assert says in err and str(path) in err, (what, name, err)
-        assert "Traceback" not in err and len(err.splitlines()) == 1, (what, name, err)
+    each_says_in_one_line(dataset_commands(path, tmp_path), what, says, path, capsys)
     assert not (tmp_path / "c.yaml").exists() and not (tmp_path / "s.pt").exists()
 
 
@@ -105,12 +100,7 @@ def test_a_wrong_randomisation_spec_is_one_line_from_every_command_that_reads_on
     edit(spec)
     path = tmp_path / "spec.yaml"
     path.write_text(yaml.safe_dump(spec if spec else [1, 2]))
-    for name, command in spec_commands(path, tmp_path).items():
-        capsys.readouterr()
-        assert command() == 2, (what, name)
-        err = capsys.readouterr().err.strip()
-        assert says in err and str(path) in err, (what, name, err)
-        assert "Traceback" not in err and len(err.splitlines()) == 1, (what, name, err)
+    each_says_in_one_line(spec_commands(path, tmp_path), what, says, path, capsys)
     assert not (tmp_path / "r").exists()  # no run folder made for a spec that cannot be used
 
 

@@ -295,27 +295,11 @@ def test_a_hand_edited_calibration_block_is_one_line(edit, says, tmp_path, capsy
 
 
 def test_a_full_disk_leaves_the_previous_results_whole_and_says_so(tmp_path):
-    import os
-    import subprocess
-    import sys
-
-    script = (
-        "import resource, signal, sys\n"
-        "signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n"  # a write past the limit fails with EFBIG instead
-        "from rl.evaluate import main\n"
-        "resource.setrlimit(resource.RLIMIT_FSIZE, (3000, 3000))\n"  # as if the disk had 3 kB left
-        "sys.exit(main(sys.argv[1:]))\n"
-    )
     previous = tmp_path / "episodes.csv"
     previous.write_text("previous,results\n")
     agent = REPO / "checkpoints" / "agents" / "system1_agent.pt"
-    done = subprocess.run(
-        [sys.executable, "-c", script, str(agent), "--episodes", "300", "--out", str(previous), "--overwrite"],
-        cwd=REPO,
-        env={**os.environ, "OMP_NUM_THREADS": "1"},
-        capture_output=True,
-        text=True,
-        timeout=600,
+    done = with_3_kb_of_disk_left(
+        "rl.evaluate", [str(agent), "--episodes", "300", "--out", str(previous), "--overwrite"]
     )
     assert done.returncode == 2 and "nothing written" in done.stderr, done.stderr[-500:]
     assert previous.read_text() == "previous,results\n"
@@ -410,26 +394,8 @@ def test_kill_9_during_checkpoint_saves_leaves_a_checkpoint_that_loads(tmp_path)
 def test_a_full_disk_during_a_benchmarks_results_is_one_line_and_cuts_no_file_short(tmp_path):
     """rl.benchmark writes its table, plot and command atomically: with 3 kB of disk left, some are written
     whole, the rest not at all, and the failure is one line (it was an OSError traceback after a cut file)."""
-    import os
-    import subprocess
-    import sys
-
-    script = (
-        "import resource, signal, sys\n"
-        "signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n"
-        "from rl.benchmark import main\n"
-        "resource.setrlimit(resource.RLIMIT_FSIZE, (3000, 3000))\n"
-        "sys.exit(main(sys.argv[1:]))\n"
-    )
     out = tmp_path / "bench"
-    done = subprocess.run(
-        [sys.executable, "-c", script, "--methods", "NM", "--quick", "--out", str(out)],
-        cwd=REPO,
-        env={**os.environ, "OMP_NUM_THREADS": "1"},
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    done = with_3_kb_of_disk_left("rl.benchmark", ["--methods", "NM", "--quick", "--out", str(out)])
     assert done.returncode == 2 and "cannot write the results" in done.stderr, done.stderr[-800:]
     assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr[-800:]
     written = {p.name: p.read_bytes() for p in out.iterdir()}
@@ -458,3 +424,22 @@ def test_a_damaged_metrics_table_is_refused_on_resume_before_anything_is_written
     err = capsys.readouterr().err
     assert says in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()} == files
+
+
+def with_3_kb_of_disk_left(module: str, args: list[str]):
+    """Run ``module``'s main in a subprocess that may write at most 3 kB per file (as if the disk were full)."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import importlib, resource, signal, sys\n"
+        "signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n"  # a write past the limit fails with EFBIG instead
+        f"main = importlib.import_module({module!r}).main\n"
+        "resource.setrlimit(resource.RLIMIT_FSIZE, (3000, 3000))\n"
+        "sys.exit(main(sys.argv[1:]))\n"
+    )
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    return subprocess.run(
+        [sys.executable, "-c", script, *args], cwd=REPO, env=env, capture_output=True, text=True, timeout=600
+    )
