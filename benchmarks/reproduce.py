@@ -71,6 +71,29 @@ TABLES: dict[str, Table] = {
         + ("--surrogate", "checkpoints/surrogates/system1_zemax.pt", "--quick", "--methods", "GA"),
         "system1 on the paper's own environment (the MLP fitted to its Zemax samples)",
     ),
+    "table1-system1-mlp": Table(
+        "table1_system1_mlp",
+        "rl.benchmark",
+        ("--beamline", "beamlines/system1.yaml", "--backend", "surrogate")
+        + ("--surrogate", "checkpoints/surrogates/system1_zemax.pt")
+        + ("--agents", f"{AGENTS}/system1_agent_paper_mlp.pt", *PAPER_RECIPE)
+        + ("--methods", "DE", "GA", "PSO", "BO", "--pairs", "500", "--seeds", "0", "1", "2", "--slow-pairs", "30")
+        + ("--workers", "2"),
+        ("--beamline", "beamlines/system1.yaml", "--backend", "surrogate")
+        + ("--surrogate", "checkpoints/surrogates/system1_zemax.pt", "--quick", "--methods", "PSO"),
+        "the paper's Table 1 methods on its own environment (system1's Zemax-fitted MLP), 500 pairs x 3 pair seeds",
+    ),
+    "table1-system2-mlp": Table(
+        "table1_system2_mlp",
+        "rl.benchmark",
+        ("--beamline", "beamlines/system2.yaml", "--backend", "surrogate")
+        + ("--surrogate", "checkpoints/surrogates/system2_zemax.pt", "--agents", f"{AGENTS}/system2_agent.pt")
+        + ("--methods", "DE", "GA", "PSO", "BO", "--pairs", "500", "--seeds", "0", "1", "2", "--slow-pairs", "30")
+        + ("--workers", "2"),
+        ("--beamline", "beamlines/system2.yaml", "--backend", "surrogate")
+        + ("--surrogate", "checkpoints/surrogates/system2_zemax.pt", "--quick", "--methods", "PSO"),
+        "the same for system2 (its Zemax-fitted MLP); the agent was trained on the drawing",
+    ),
     "paper-table-system2": Table(
         "system2_raytrace",
         "rl.benchmark",

@@ -13,6 +13,8 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 
+from tqdm import tqdm
+
 from optics_twin.extras import installed
 
 
@@ -39,7 +41,17 @@ def map_cells(fn: Callable, cells: Sequence[tuple], workers: int | None = None, 
         ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
     try:
         remote = ray.remote(num_cpus=1)(_one_thread(fn))
-        return ray.get([remote.remote(*cell) for cell in cells])
+        refs = [remote.remote(*cell) for cell in cells]
+        order = {ref: i for i, ref in enumerate(refs)}
+        results: list = [None] * len(refs)
+        pending = list(refs)
+        with tqdm(total=len(refs), desc="cells", unit="cell") as progress:  # long work shows its progress
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                for ref in done:
+                    results[order[ref]] = ray.get(ref)
+                progress.update(len(done))
+        return results
     finally:
         ray.shutdown()
 
