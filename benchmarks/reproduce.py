@@ -44,6 +44,22 @@ class Table:
 
 PAPER_RECIPE = tuple(f"{AGENTS}/system1_paper_recipe_{k}.pt" for k in ("attention", "no_attention", "ddpg"))
 
+
+def table1_in_the_mlp(system: str, agents: tuple[str, ...], what: str) -> Table:
+    """The paper's Table 1 methods on ``system``'s Zemax-fitted MLP: 500 pairs x 3 pair seeds, BO on 30."""
+    machine = ("--beamline", f"beamlines/{system}.yaml", "--backend", "surrogate")
+    machine += ("--surrogate", f"checkpoints/surrogates/{system}_zemax.pt")
+    return Table(
+        f"table1_{system}_mlp",
+        "rl.benchmark",
+        machine
+        + ("--agents", *agents, "--methods", "DE", "GA", "PSO", "BO")
+        + ("--pairs", "500", "--seeds", "0", "1", "2", "--slow-pairs", "30", "--workers", "2"),
+        (*machine, "--quick", "--methods", "PSO"),
+        what,
+    )
+
+
 TABLES: dict[str, Table] = {
     "headline": Table(
         "headline",
@@ -71,27 +87,14 @@ TABLES: dict[str, Table] = {
         + ("--surrogate", "checkpoints/surrogates/system1_zemax.pt", "--quick", "--methods", "GA"),
         "system1 on the paper's own environment (the MLP fitted to its Zemax samples)",
     ),
-    "table1-system1-mlp": Table(
-        "table1_system1_mlp",
-        "rl.benchmark",
-        ("--beamline", "beamlines/system1.yaml", "--backend", "surrogate")
-        + ("--surrogate", "checkpoints/surrogates/system1_zemax.pt")
-        + ("--agents", f"{AGENTS}/system1_agent_paper_mlp.pt", *PAPER_RECIPE)
-        + ("--methods", "DE", "GA", "PSO", "BO", "--pairs", "500", "--seeds", "0", "1", "2", "--slow-pairs", "30")
-        + ("--workers", "2"),
-        ("--beamline", "beamlines/system1.yaml", "--backend", "surrogate")
-        + ("--surrogate", "checkpoints/surrogates/system1_zemax.pt", "--quick", "--methods", "PSO"),
+    "table1-system1-mlp": table1_in_the_mlp(
+        "system1",
+        (f"{AGENTS}/system1_agent_paper_mlp.pt", *PAPER_RECIPE),
         "the paper's Table 1 methods on its own environment (system1's Zemax-fitted MLP), 500 pairs x 3 pair seeds",
     ),
-    "table1-system2-mlp": Table(
-        "table1_system2_mlp",
-        "rl.benchmark",
-        ("--beamline", "beamlines/system2.yaml", "--backend", "surrogate")
-        + ("--surrogate", "checkpoints/surrogates/system2_zemax.pt", "--agents", f"{AGENTS}/system2_agent.pt")
-        + ("--methods", "DE", "GA", "PSO", "BO", "--pairs", "500", "--seeds", "0", "1", "2", "--slow-pairs", "30")
-        + ("--workers", "2"),
-        ("--beamline", "beamlines/system2.yaml", "--backend", "surrogate")
-        + ("--surrogate", "checkpoints/surrogates/system2_zemax.pt", "--quick", "--methods", "PSO"),
+    "table1-system2-mlp": table1_in_the_mlp(
+        "system2",
+        (f"{AGENTS}/system2_agent.pt",),
         "the same for system2 (its Zemax-fitted MLP); the agent was trained on the drawing",
     ),
     "paper-table-system2": Table(
