@@ -126,6 +126,7 @@ class SpotFit:
     iterations: int
     saturated: bool
     clipped: bool = False  # the spot reaches the sensor's edge: its moments are those of the part on it
+    peak: float = float("nan")  # brightest pixel above the background, as a fraction of full scale
 
 
 def fit_spot(
@@ -150,10 +151,11 @@ def fit_spot(
     smoothed_noise = float(1.4826 * np.median(np.abs(edge - np.median(edge)))) or 1e-12
     signal = np.where(smoothed > threshold_sigma * smoothed_noise, raw, 0.0)
     saturated = bool((image >= saturation).any())  # a pixel at the ADC's full scale
+    peak = (float(image.max()) - background) / max(saturation - background, 1e-12)
     x, y = grid.centres()
     total = signal.sum()
     if total < min_signal:
-        return SpotFit(np.zeros(4), False, float(total), 0, saturated)
+        return SpotFit(np.zeros(4), False, float(total), 0, saturated, peak=peak)
     window = np.ones_like(signal, bool)
     state = None
     for iteration in range(1, 21):
@@ -165,13 +167,13 @@ def fit_spot(
             w = (raw - offset) * window
         total = w.sum()
         if total < min_signal:
-            return SpotFit(np.zeros(4), False, float(total), iteration, saturated)
+            return SpotFit(np.zeros(4), False, float(total), iteration, saturated, peak=peak)
         cx = (w.sum(0) * x).sum() / total
         cy = (w.sum(1) * y).sum() / total
         sxx = (w.sum(0) * (x - cx) ** 2).sum() / total
         syy = (w.sum(1) * (y - cy) ** 2).sum() / total
         if not (sxx > 0 and syy > 0):  # a noise-dominated window: no width to measure, so no beam
-            return SpotFit(np.zeros(4), False, float(total), iteration, saturated)
+            return SpotFit(np.zeros(4), False, float(total), iteration, saturated, peak=peak)
         new = np.array([cx, cy, 2 * np.sqrt(sxx), 2 * np.sqrt(syy)])
         if state is not None and np.abs(new - state).max() < 1e-6:
             state = new
@@ -184,4 +186,4 @@ def fit_spot(
     # the measurement window (three half-widths around the centroid) reaches the sensor's edge
     clipped = bool(window[0].any() or window[-1].any() or window[:, 0].any() or window[:, -1].any())
     assert state is not None  # the loop ran at least once
-    return SpotFit(state, True, float(total), iteration, saturated, clipped)
+    return SpotFit(state, True, float(total), iteration, saturated, clipped, peak)

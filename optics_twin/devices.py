@@ -141,8 +141,7 @@ class TwinCamera(Device):
             fraction = self.beamline.spec.detector.min_arrived_fraction  # the twin's own "beam lost" rule
             fit = fit_spot(frame, self.grid, min_signal=fraction * model.full_signal(), saturation=model.saturation)
             state, beam, signal, saturated, clipped = fit.state, fit.beam, fit.signal, fit.saturated, fit.clipped
-            full = model.saturation - model.background  # an ideal camera (no ADC) has no full scale
-            peak = (float(frame.max()) - model.background) / full if model.saturation <= FULL_SCALE else float("nan")
+            peak = fit.peak if model.saturation <= FULL_SCALE else float("nan")  # an ideal camera has no full scale
             self.image.put(frame)
         for name, value in zip(("cx", "cy", "a", "b"), state, strict=True):
             getattr(self, name).put(float(value) if beam else 0.0)

@@ -35,7 +35,6 @@ from optics_twin.errors import UsageError
 from optics_twin.units import ANGLE_UNITS, LENGTH_UNITS
 
 QUANTITIES = ("cx", "cy", "a", "b")
-_DOF_UNIT_SIZE = {"mm": LENGTH_UNITS["mm"], "deg": ANGLE_UNITS["deg"]}
 
 
 def _unit_table(dof_unit: str) -> dict[str, float]:
@@ -108,18 +107,16 @@ def axes_for(
     """
     from optics_twin.reference import nominal_dof_values
 
-    as_axes(beamline, {n: devices[n] for n in devices})  # names checked first: a missing one is listed
+    as_axes(beamline, devices)  # names checked first: a missing one is listed
     zeros = nominal_dof_values(beamline) if absolute else np.zeros(len(beamline.dofs))
     axes = {}
     for dof, zero in zip(beamline.dofs, zeros, strict=True):
         if isinstance(units, dict):
             unit = units.get(dof.name)
-        elif isinstance(units, str):
-            unit = units if units in _unit_table(dof.unit) else None
-        else:
-            unit = None
-        axis = Axis(devices[dof.name], unit, 0.0, float((signs or {}).get(dof.name, 1.0)))
-        axes[dof.name] = Axis(axis.device, unit, float(zero) * axis.factor(dof), axis.sign)
+        else:  # one unit for the DOFs of its kind, or each DOF's own
+            unit = units if isinstance(units, str) and units in _unit_table(dof.unit) else None
+        factor = Axis(None, unit).factor(dof)
+        axes[dof.name] = Axis(devices[dof.name], unit, float(zero) * factor, float((signs or {}).get(dof.name, 1.0)))
     return as_axes(beamline, axes)
 
 
@@ -227,9 +224,7 @@ class ImageSpot:
             raise UsageError(f"the image has {frame.size} pixels; the grid is {shape[0]} x {shape[1]}")
         frame = frame.reshape(shape)
         fit = fit_spot(frame, self.grid, self.min_signal, saturation=self.saturation)
-        background = float(np.median(np.concatenate([frame[0], frame[-1], frame[:, 0], frame[:, -1]])))
-        peak = (float(frame.max()) - background) / max(self.saturation - background, 1e-12)
-        return SpotReading(fit.state, fit.beam, fit.saturated, peak)
+        return SpotReading(fit.state, fit.beam, fit.saturated, fit.peak)
 
     def read(self):
         from bluesky import plan_stubs as bps
