@@ -304,7 +304,6 @@ class Machine:
     max_k: int
 
 
-@functools.lru_cache(maxsize=4)
 def build_machine(machine: Machine) -> tuple[AlignmentTask, object, str]:
     """The task (the machine the methods align), the model the model-based aligners use, and its label."""
     backend = make_backend(machine.backend, machine.beamline, machine.surrogate)
@@ -320,6 +319,10 @@ def build_machine(machine: Machine) -> tuple[AlignmentTask, object, str]:
     return AlignmentTask(backend, max_steps=machine.max_k), model, label
 
 
+cached_machine = functools.lru_cache(maxsize=4)(build_machine)
+"""A worker's machine, built once per process (only for machines without a random stream)."""
+
+
 def cell_pairs(name: str, args) -> int:
     """How many of the seed's pairs a method runs (the slow sequential BO methods may run fewer)."""
     return args.slow_pairs if (name in SLOW and args.slow_pairs) else args.pairs
@@ -330,7 +333,7 @@ def run_cell(machine: Machine, seed: int, name: str, pairs, n_pairs: int, settin
     measurements per iteration and wall time (s)."""
     # a perturbed machine's readout noise is a random stream: each cell draws it afresh from the machine
     # seed, so that a cell's numbers do not depend on which cells ran before it (here or in a worker)
-    task, model, label = build_machine.__wrapped__(machine) if machine.perturb else build_machine(machine)
+    task, model, label = build_machine(machine) if machine.perturb else cached_machine(machine)
     started = time.perf_counter()
     if name in METHODS:
         trace = run_method(name, task, pairs[0][:n_pairs], pairs[2][:n_pairs], machine.max_k, seed, settings)
@@ -361,7 +364,7 @@ def main(argv: list[str] | None = None) -> int:
         machine = Machine(
             args.backend, args.beamline, args.surrogate, args.model, args.perturb, args.machine_seed, args.max_k
         )
-        task, model, label = build_machine.__wrapped__(machine)  # fresh: the pairs are drawn on a new machine
+        task, model, label = build_machine(machine)  # fresh: the pairs are drawn on a new machine
         beamline = task.backend.beamline
         out = (
             Path(args.out)

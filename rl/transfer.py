@@ -41,6 +41,7 @@ the calibrated twin's, beside the twin's residual on the calibration part (never
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import shlex
 import sys
@@ -473,17 +474,18 @@ def build_parser() -> cli.Parser:
     return parser
 
 
-_COLUMNS: dict[tuple, list[Column]] = {}
+@functools.lru_cache(maxsize=4)
+def cached_columns(system: str, calibration_samples: int, max_k: int, machine_kind: str) -> list[Column]:
+    """A worker's environments, built once per process."""
+    return columns(Paths(system, calibration_samples), max_k, machine_kind)
 
 
 def matrix_cell(setting: tuple, column_index: int, seed: int, pairs, label: str, path: str, kind: str, guard, fallback):
     """One cell of the matrix, from plain values (a Ray worker rebuilds the environments, once per process):
     the agent at ``path`` (``kind`` "agent", with a sensor guard of the beamline ``guard`` where given) or
     the model-based aligner with the beamline at ``path`` as its model (``kind`` "model")."""
-    system, calibration_samples, max_k, machine_kind = setting
-    if setting not in _COLUMNS:
-        _COLUMNS[setting] = columns(Paths(system, calibration_samples), max_k, machine_kind)
-    column = _COLUMNS[setting][column_index]
+    max_k = setting[2]
+    column = cached_columns(*setting)[column_index]
     if kind == "model":
         metrics = evaluate_model(path, column, pairs, max_k)
     else:
