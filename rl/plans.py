@@ -176,9 +176,6 @@ def align(
             changes.append((float(current), change[0], change[1]))
         return reading, notes()
 
-    def trusted(reading: SpotReading) -> bool:
-        return not reading.saturated
-
     saturation_note = "the camera saturated: its spot sizes cannot be trusted; lower the exposure and rerun"
 
     @bpp.run_decorator(md=metadata)
@@ -191,7 +188,7 @@ def align(
             yield from _record(readout, 0, float("inf"), target, None, _join(notes, outcome["message"]), devices)
             return
         error = float(wmae(state, target))
-        if not trusted(reading):
+        if reading.saturated:  # a saturated frame's sizes are never trusted
             outcome["message"] = f"at the start, {saturation_note}"
             yield from _record(readout, 0, error, target, None, _join(notes, outcome["message"]), devices)
             return
@@ -226,7 +223,7 @@ def align(
                 return
             good = dofs.copy()
             error = float(wmae(state, target))
-            if not trusted(reading):
+            if reading.saturated:  # a saturated frame's sizes are never trusted
                 outcome["message"] = f"at step {k}, {saturation_note}"
                 message = _join(notes, outcome["message"])
                 yield from _record(readout, k, error, target, _attention(aligner), message, devices)
