@@ -10,7 +10,8 @@ A backend's ``state(dofs)`` takes (n, D) offsets from nominal in ``dof_names`` o
 returns ``(states (n, 4) mm, valid (n,) bool)`` as numpy arrays; rows where ``valid`` is False are beam
 lost and their numbers are zero. Traced backends (this module's raytrace one and
 ``optics_twin.randomize.RandomizedBackend``) also read one trace through several cameras,
-``state_on_sensors(dofs, sensors)``, which :class:`PastTheEdgeBackend` is built on.
+``state_on_sensors(dofs, sensors)``, which a :class:`~optics_twin.camera_view.CameraView` reads
+(:class:`PastTheEdgeBackend` is built on one).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import numpy as np
 import torch
 
 from optics_twin.beamline import Beamline, load
+from optics_twin.camera_view import CameraView
 from optics_twin.schema import BeamlineError
 
 BACKENDS = ("raytrace", "surrogate")
@@ -65,27 +67,24 @@ class RaytraceBackend:
 class PastTheEdgeBackend:
     """The real camera's reading wherever it sees the spot, and past its edge a wider camera's.
 
-    ``wide`` is a backend (raytrace or randomised) of the beamline with the wider camera
-    (:meth:`~optics_twin.Beamline.with_wider_camera`), ``sensor`` the real camera's ``(width, height)``
-    in mm: each batch is traced once and read through both (``wide.state_on_sensors``). Through it a
-    move that carries the spot off the sensor does not lose the beam, while a spot the sensor's edge
-    cuts still reads as the real camera reads it. For training (``rl.train --camera-scale``).
+    ``view`` is a :class:`~optics_twin.camera_view.CameraView` whose wide side is a backend (raytrace or
+    randomised) of the beamline with the wider camera (:meth:`~optics_twin.Beamline.with_wider_camera`):
+    each batch is traced once and read through both. Through it a move that carries the spot off the
+    sensor does not lose the beam, while a spot the sensor's edge cuts still reads as the real camera reads
+    it. For training (``rl.train --camera-scale``).
     """
 
-    def __init__(self, wide, sensor: tuple[float, float]):
-        self.wide, self.sensor = wide, (float(sensor[0]), float(sensor[1]))
-        wide.beamline.check_sensor(self.sensor)
-        self.beamline = wide.beamline  # its bounds: readings past the real sensor's edge are not clipped
-        self.name = wide.name
+    def __init__(self, view: CameraView):
+        self.view = view
+        self.beamline = view.beamline  # its bounds: readings past the real sensor's edge are not clipped
+        self.name = view.wide.name
 
     def new_episodes(self, rows: np.ndarray, n_total: int) -> None:
-        if hasattr(self.wide, "new_episodes"):
-            self.wide.new_episodes(rows, n_total)
+        if hasattr(self.view.wide, "new_episodes"):
+            self.view.wide.new_episodes(rows, n_total)
 
     def state(self, dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        (real, on_sensor), (wide, arrived) = self.wide.state_on_sensors(dofs, [self.sensor, None])
-        on_sensor = np.asarray(on_sensor, bool)
-        return np.where(on_sensor[:, None], real, wide), on_sensor | np.asarray(arrived, bool)
+        return self.view.read(dofs).past_the_edge()
 
 
 class SurrogateBackend:

@@ -26,7 +26,6 @@ import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 import torch
@@ -34,7 +33,8 @@ from tqdm import tqdm
 
 from optics_twin import cli
 from optics_twin.backends import make_backend
-from optics_twin.beamline import Beamline
+from optics_twin.beamline import load
+from optics_twin.camera_view import CameraView
 from optics_twin.checkpoint_io import atomic_write, check_same_beamline
 from optics_twin.errors import CheckpointError, OpticsTwinError, UsageError, error_exit
 from optics_twin.npz import load_arrays
@@ -138,7 +138,7 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
 def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path, saved_config: dict | None) -> Path:
     beamline_name = Path(config.beamline).stem
     # exploration may carry the spot past the sensor's edge; checked before anything is written
-    camera = wider_camera(config) if config.camera_scale != 1.0 else None
+    camera = training_view(config)
     run_folder.check(run_dir, asdict(config), resume, overwrite, saved_config)  # again, now that it is locked
     torch.manual_seed(config.seed)
     rng = np.random.default_rng(config.seed)
@@ -153,11 +153,11 @@ def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path, sa
         epsilon=config.epsilon,
         max_steps=config.max_steps,
         device=config.device,
-        **(camera.options if camera else {}),
+        **(on_the_real_camera(camera) if camera else {}),
     )
     task, beamline = envs.task, envs.beamline
     if config.randomize or camera:  # evaluate on the file's machine, seen through the file's camera
-        beamline = camera.real if camera else beamline
+        beamline = load(config.beamline) if camera else beamline
         task = AlignmentTask(make_backend("raytrace", beamline), epsilon=config.epsilon, max_steps=config.max_steps)
     n_dofs = task.n_dofs
     view = PolicyView.of(asdict(config))
@@ -374,13 +374,12 @@ def learning_rate_factor(config: TrainConfig, step: int) -> float:
     return 1.0 - (1.0 - config.lr_anneal_to) * done
 
 
-def training_backend(config: TrainConfig, camera: TrainingCamera | None = None):
+def training_backend(config: TrainConfig, camera: CameraView | None = None):
     """The backend the episodes are traced with when it is not plain ``--backend``: with
     ``--randomize`` every episode a different machine around the beamline file (traced as one batch);
     with a ``camera`` (``--camera-scale``) the file's camera where it sees the spot and the wider one
     past its edge."""
     from optics_twin.backends import PastTheEdgeBackend, RaytraceBackend
-    from optics_twin.beamline import load
 
     def machines(beamline):
         if not config.randomize:
@@ -391,30 +390,26 @@ def training_backend(config: TrainConfig, camera: TrainingCamera | None = None):
 
     if camera is None:
         return machines(load(config.beamline))
-    return PastTheEdgeBackend(machines(camera.wide), (camera.real.detector.width, camera.real.detector.height))
+    return PastTheEdgeBackend(CameraView(machines(camera.beamline), camera.sensor))
 
 
-class TrainingCamera(NamedTuple):
-    """The file's beamline, the same with ``--camera-scale``'s wider camera, and the environments' options
-    that keep episodes on the file's sensor: starts and targets centred on it, its beam-lost penalty."""
-
-    real: Beamline
-    wide: Beamline
-    options: dict
-
-
-def wider_camera(config: TrainConfig) -> TrainingCamera:
-    """:class:`TrainingCamera` for ``config.camera_scale`` (>= 1, raytrace backend only)."""
-    from optics_twin.beamline import load
-
+def training_view(config: TrainConfig) -> CameraView | None:
+    """With ``--camera-scale`` (>= 1, raytrace backend only): the file's camera and one that many times as
+    wide and as high, on the file's beamline; None without it."""
+    if config.camera_scale == 1.0:
+        return None
     if config.camera_scale < 1.0:
         raise UsageError(f"--camera-scale {config.camera_scale}: a training camera can only be wider (>= 1)")
     if config.backend != "raytrace":
         raise UsageError("--camera-scale needs --backend raytrace (a surrogate has no camera to widen)")
-    real = load(config.beamline)
-    width, height = real.detector.width, real.detector.height
-    options = {"start_window": (width / 2, height / 2), "lost_penalty": -(width + height)}
-    return TrainingCamera(real, real.with_wider_camera(config.camera_scale), options)
+    return CameraView.wider(load(config.beamline), config.camera_scale)
+
+
+def on_the_real_camera(view: CameraView) -> dict:
+    """The environments' options that keep episodes on the real camera of ``view``: starts and targets
+    centred on it, its beam-lost penalty (mm)."""
+    width, height = view.sensor
+    return {"start_window": (width / 2, height / 2), "lost_penalty": -(width + height)}
 
 
 def plot_learning_curves(

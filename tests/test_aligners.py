@@ -36,7 +36,7 @@ def test_the_aligners_jacobian_near_the_edge_is_the_finite_difference_of_what_th
     beamline = optics_twin.load(SYSTEM1)
     aligner = ModelAligner(beamline)
     dofs = np.random.default_rng(0).uniform(*beamline.dof_bounds, (60, 12))
-    unbounded = aligner.model.state(dofs)[0]
+    unbounded = aligner.view.beyond(dofs)[0]
     seen, seen_valid = beamline.state(dofs)
     cut = aligner._near_edge(unbounded) & seen_valid & (np.abs(seen - unbounded).max(1) > 1e-3)
     assert cut.sum() >= 3  # rows where the camera's reading differs from the unbounded spot

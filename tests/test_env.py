@@ -228,10 +228,11 @@ def test_a_start_window_keeps_starts_and_targets_on_the_sensor():
 
 def test_past_the_edge_reads_as_the_real_camera_on_its_sensor_and_as_the_wider_one_beyond():
     from optics_twin.backends import PastTheEdgeBackend, RaytraceBackend
+    from optics_twin.camera_view import CameraView
 
     real = optics_twin.load(SYSTEM1)
     near, far = RaytraceBackend(real), RaytraceBackend(real.with_wider_camera(3.0))
-    merged = PastTheEdgeBackend(far, (real.detector.width, real.detector.height))
+    merged = PastTheEdgeBackend(CameraView(far, (real.detector.width, real.detector.height)))
     tilt = np.zeros((60, 12))
     tilt[:, real.dof_names.index("m1.tilt_x")] = np.linspace(0.0, 0.4, 60)  # deg: the spot walks off the sensor
     (s_real, v_real), (s_wide, v_wide), (s, v) = near.state(tilt), far.state(tilt), merged.state(tilt)
@@ -242,11 +243,12 @@ def test_past_the_edge_reads_as_the_real_camera_on_its_sensor_and_as_the_wider_o
     assert cut.any() and np.array_equal(s[cut], s_real[cut])
     assert merged.beamline.detector.width == 3 * real.detector.width
     with pytest.raises(ValueError, match="within its detector"):  # a trace cannot read a camera wider than its own
-        PastTheEdgeBackend(near, (real.detector.width * 3.0, real.detector.height))
+        CameraView(near, (real.detector.width * 3.0, real.detector.height))
 
 
 def test_past_the_edge_on_randomised_machines_reads_each_machine_as_two_cameras_would():
     from optics_twin.backends import PastTheEdgeBackend
+    from optics_twin.camera_view import CameraView
     from optics_twin.randomize import RandomizationSpec, RandomizedBackend
 
     real = optics_twin.load(SYSTEM1)
@@ -254,9 +256,8 @@ def test_past_the_edge_on_randomised_machines_reads_each_machine_as_two_cameras_
     assert spec.noise.any()  # the readout noise is drawn once per reading, for both cameras
     near = RandomizedBackend(real, spec, seed=3)
     far = RandomizedBackend(real.with_wider_camera(3.0), spec, seed=3)
-    merged = PastTheEdgeBackend(
-        RandomizedBackend(real.with_wider_camera(3.0), spec, seed=3), (real.detector.width, real.detector.height)
-    )
+    wide = RandomizedBackend(real.with_wider_camera(3.0), spec, seed=3)
+    merged = PastTheEdgeBackend(CameraView(wide, (real.detector.width, real.detector.height)))
     tilt = np.zeros((8, 12))
     tilt[:, real.dof_names.index("m1.tilt_x")] = np.linspace(0.0, 0.4, 8)  # deg: on the sensor, then off it
     for rows in (np.arange(8), np.array([1, 5])):

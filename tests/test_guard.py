@@ -8,10 +8,10 @@ import torch
 import optics_twin
 from optics_twin.backends import RaytraceBackend
 from optics_twin.beamline import Beamline
+from optics_twin.camera_view import CameraView
 from optics_twin.schema import ReadoutSpec
 from rl.aligners import run_aligner
 from rl.aligners.guard import SensorGuard
-from rl.aligners.model_based import unbounded_sensor
 from rl.env import AlignmentTask
 from tests.conftest import REPO
 
@@ -40,7 +40,7 @@ def shifted_machine(model: Beamline, dx: float) -> Beamline:
     """The model whose camera reports every centre ``dx`` mm further in x, with a sensor no spot leaves
     (so the test sees where the spot went, on or off the real sensor)."""
     detector = model.spec.detector.model_copy(update={"readout": ReadoutSpec(offset=(dx, 0.0, 0.0, 0.0))})
-    return unbounded_sensor(Beamline(model.spec.model_copy(update={"detector": detector}), model.path))
+    return CameraView.unbounded(Beamline(model.spec.model_copy(update={"detector": detector}), model.path)).beamline
 
 
 @pytest.fixture(scope="module")
@@ -81,14 +81,14 @@ def test_on_a_camera_that_cuts_the_spot_at_its_edge_the_guard_still_stops_in_tim
     push[n("m2.z")] = -0.02  # 0.02 mm a step in +cx
     dofs[0, n("m1.tilt_y")], dofs[0, n("m2.tilt_y")], dofs[0, n("m2.z")] = 0.4, -0.4, -0.425  # cut by the edge
     states, valid = camera.measure(dofs)
-    start_centre = unbounded_sensor(model).state(dofs)[0][0, 0]
+    start_centre = CameraView.unbounded(model).beyond(dofs)[0][0, 0]
     assert valid[0] and start_centre > states[0, 0] + 0.02  # the camera reads it 0.03 mm further in than it is
     pairs = (dofs, states, states - [1.0, 0.0, 0.0, 0.0])
     free = run_aligner(Push(push), camera, pairs, 30, 1e-12)
     guarded = run_aligner(SensorGuard(Push(push), model, margin=0.01), camera, pairs, 30, 1e-12)
     assert free.lost[0]  # unguarded, the spot walks off the camera
     assert not guarded.lost[0]
-    assert unbounded_sensor(model).state(guarded.dofs[0])[0][:, 0].max() <= start_centre + 1e-9  # no further out
+    assert CameraView.unbounded(model).beyond(guarded.dofs[0])[0][:, 0].max() <= start_centre + 1e-9  # no further out
 
 
 def test_a_policy_held_at_the_edge_is_stuck_there_and_a_model_fallback_aligns_it():

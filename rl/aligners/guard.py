@@ -29,8 +29,8 @@ from __future__ import annotations
 import numpy as np
 
 from optics_twin.beamline import Beamline
+from optics_twin.camera_view import CameraView
 from optics_twin.errors import UsageError
-from rl.aligners.model_based import unbounded_sensor
 from rl.env import AlignmentTask
 
 DEFAULT_MARGIN = 0.02  # mm inside the sensor's edge: a few times the calibrated twin's centre error
@@ -55,8 +55,8 @@ class SensorGuard:
         self.inner, self.margin, self.halvings = inner, float(margin), halvings
         self.fallback = fallback
         self.name = f"{inner.name} + sensor guard" + (f" (falling back on {fallback.name})" if fallback else "")
-        self.model = unbounded_sensor(model)  # predictions exist beyond the edge the guard keeps off
-        self.sensor = (model.detector.width, model.detector.height)  # the camera, for the correction from a measurement
+        # predictions exist beyond the edge the guard keeps off; the camera's reading gives the correction
+        self.view = CameraView.unbounded(model)
         self.half = np.array([model.detector.width, model.detector.height]) / 2
         self.vetoed = 0
 
@@ -65,7 +65,7 @@ class SensorGuard:
         return getattr(self.inner, "last_attention", None)
 
     def _centres(self, dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        states, valid = self.model.state(np.asarray(dofs, float))
+        states, valid = self.view.beyond(np.asarray(dofs, float))
         return np.asarray(states)[:, :2], np.asarray(valid, bool)
 
     def _as_measured(self, dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -73,9 +73,8 @@ class SensorGuard:
         A spot cut by the sensor's edge reads with clipped moments (its unbounded centre lies beyond the
         edge, and a correction from it would pull every prediction back inside); where the camera sees
         nothing, the first are the unbounded centres too."""
-        (seen, seen_valid), (unbounded, _) = self.model.state_on_sensors(np.asarray(dofs, float), [self.sensor, None])
-        unbounded = unbounded[:, :2]
-        return np.where(seen_valid[:, None], seen[:, :2], unbounded), unbounded
+        reading = self.view.read(np.asarray(dofs, float))
+        return reading.past_the_edge()[0][:, :2], reading.wide[:, :2]
 
     def reset(self, task: AlignmentTask, dofs, states, targets) -> None:
         self.inner.reset(task, dofs.copy(), states.copy(), targets.copy())

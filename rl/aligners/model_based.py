@@ -43,6 +43,7 @@ import numpy as np
 import torch
 
 from optics_twin.beamline import Beamline
+from optics_twin.camera_view import CameraView
 from rl.env import AlignmentTask, wmae
 
 STATE_WEIGHTS = np.array([0.5, 0.5, 1.0, 1.0])  # WMAE's weights (beta = 2)
@@ -52,12 +53,6 @@ FAITHFUL_WMAE = 0.005  # if every measurement so far was within this (mm) of the
 # the positions measured, only a model that has been right can be trusted (a wrong one jumps between branches)
 EDGE_MARGIN = 0.05  # mm: how far inside the sensor's edge an unproven model aims
 MIN_RADIUS = 1 / 16  # the trust region never shrinks below this fraction of a step
-
-
-def unbounded_sensor(model: Beamline) -> Beamline:
-    """The model with a sensor large enough that no spot walks off it: its state and gradients stay
-    defined where the real camera's edge (or a machine that differs from the model) would cut them."""
-    return model.with_wider_camera(1e4 / min(model.detector.width, model.detector.height))
 
 
 def model_jacobian(model: Beamline, dofs: np.ndarray, n_rays: int | None = None):
@@ -135,13 +130,12 @@ class ModelAligner:
         self.restarts, self.restart_spread = restarts, restart_spread
         self.rng = np.random.default_rng(seed)
         self.sensor = np.array([model.detector.width, model.detector.height]) / 2
-        # each trace of the unbounded model is read twice: through the real camera ((width, height) mm; a spot on
-        # its edge reads as the camera reads it) and unbounded (None)
-        self.cameras = [(model.detector.width, model.detector.height), None]
-        self.model = unbounded_sensor(model)
+        # each trace of the unbounded model is read twice: through the real camera (a spot on its edge reads as
+        # the camera reads it) and unbounded
+        self.view = CameraView.unbounded(model)
 
     def reset(self, task: AlignmentTask, dofs, states, targets) -> None:
-        if self.model.dof_names != task.backend.beamline.dof_names:
+        if self.view.dof_names != task.backend.beamline.dof_names:
             raise ValueError("the model's DOFs are not the machine's")
         self.task, self.targets = task, targets
         self.low, self.high, self.step = task.low, task.high, task.steps_per_action
@@ -171,9 +165,10 @@ class ModelAligner:
     def _read(self, q: torch.Tensor):
         """The model's reading at q (m, D) and where it has one: the camera's near the sensor's edge where
         it sees the beam, else the unbounded trace (one trace read both ways; differentiable in q)."""
-        (seen, seen_valid), (s, valid) = self.model.state_on_sensors(q, self.cameras, n_rays=self.n_rays)
-        use = torch.as_tensor(self._near_edge(s.detach().cpu().numpy()), device=s.device) & seen_valid
-        return torch.where(use[:, None], seen, s), valid
+        reading = self.view.read(q, n_rays=self.n_rays)
+        s = reading.wide
+        use = torch.as_tensor(self._near_edge(s.detach().cpu().numpy()), device=s.device) & reading.on_sensor
+        return torch.where(use[:, None], reading.seen, s), reading.arrived
 
     def _model_states(self, q):
         """:meth:`_read` at q (m, D), numpy in and out."""
