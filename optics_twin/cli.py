@@ -10,10 +10,13 @@ output folder is made).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import Any
 
 MAX_SEED = 2**32 - 1
 
@@ -299,3 +302,55 @@ def add_settings_option(parser: argparse.ArgumentParser) -> None:
             "arriving beam, e.g. detector.along=2, a focus scan); repeatable"
         ),
     )
+
+
+def option(
+    help: str,
+    kind: Callable[[str], Any] | None = None,
+    *,
+    default: Any = dataclasses.MISSING,
+    default_factory: Any = dataclasses.MISSING,
+    choices: Iterable[str] | None = None,
+) -> Any:
+    """A configuration field declared once, for a command line generated from its dataclass
+    (:func:`add_config_options`): its default, ``help`` (with the unit) and ``kind``, the argument type
+    that checks its range (None: a plain string, or an on/off switch where the default is a bool);
+    ``choices``: the only values allowed. Use as ``epsilon: float = option("... mm", kind, default=0.05)``."""
+    metadata = {"help": help, "kind": kind, "choices": tuple(choices) if choices is not None else None}
+    if default_factory is not dataclasses.MISSING:
+        return dataclasses.field(default_factory=default_factory, metadata=metadata)
+    return dataclasses.field(default=default, metadata=metadata)
+
+
+def add_config_options(parser: argparse.ArgumentParser, fields: Iterable[tuple[dataclasses.Field, Any]]) -> None:
+    """One ``--flag-name`` per ``(field, default)`` declared with :func:`option`: a switch for a bool
+    (``--x / --no-x``), a choice where it has choices, else its ``kind``. Every flag defaults to None (not
+    given), so that a caller can tell a given value from the dataclass's default."""
+    for f, value in fields:
+        flag = f"--{f.name.replace('_', '-')}"
+        text = f.metadata["help"] if value is None else f"{f.metadata['help']} (default: {value})"
+        if isinstance(value, bool):
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=text)
+        elif f.metadata["choices"]:
+            parser.add_argument(flag, choices=f.metadata["choices"], default=None, help=text)
+        else:
+            parser.add_argument(flag, type=f.metadata["kind"], default=None, help=text)
+
+
+def config_value_problem(f: dataclasses.Field, value: Any) -> str | None:
+    """What is wrong with ``value`` for the :func:`option` field ``f``, checked as its command-line flag
+    checks it (for values from a file: a saved config may have been edited), or None."""
+    choices, kind = f.metadata["choices"], f.metadata["kind"]
+    if choices and value not in choices:
+        return f"{f.name} {value!r}: expected one of {list(choices)}"
+    if isinstance(f.default, bool):
+        return None if isinstance(value, bool) else f"{f.name} must be true or false, not {value!r}"
+    if value is None or kind is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float | str):
+        return f"{f.name} {value!r} is not a {kind.__name__}"
+    try:
+        kind(str(value))
+    except argparse.ArgumentTypeError as error:
+        return f"{f.name}: {error}"
+    return None

@@ -17,7 +17,6 @@ Units: the environment's (mm, degrees); see docs/agents.md for every option.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import dataclasses
 import json
@@ -32,10 +31,11 @@ import torch
 from tqdm import tqdm
 
 from optics_twin import cli
-from optics_twin.backends import make_backend
+from optics_twin.backends import BACKENDS, make_backend
 from optics_twin.beamline import load
 from optics_twin.camera_view import CameraView
 from optics_twin.checkpoint_io import atomic_write, check_same_beamline
+from optics_twin.cli import option
 from optics_twin.errors import CheckpointError, OpticsTwinError, UsageError, error_exit
 from optics_twin.npz import load_arrays
 from optics_twin.schema import BeamlineError
@@ -48,33 +48,79 @@ from rl.evaluate import evaluation_pairs, run_episodes
 
 @dataclass
 class TrainConfig:
-    beamline: str = "beamlines/system1.yaml"
-    backend: str = "raytrace"
-    surrogate: str | None = None
-    agent: str = "attention"  # attention | no-attention | ddpg
-    seed: int = 42
-    device: str = "cpu"
-    total_steps: int = 250_000  # environment transitions: with 0.4 updates each, the paper's 100 000 updates
-    num_envs: int = 16
-    max_steps: int = 50  # training episode length
-    epsilon: float = 0.05  # training success threshold, mm
-    observe_dofs: bool = False  # give the actor the DOF positions too (the paper's input is [s_t; s_e])
-    observe_moves: bool = False  # ... and/or the moves since the episode began (docs/sim2real.md)
-    randomize: str | None = None  # a domain-randomisation spec (YAML): every episode another machine
-    camera_scale: float = 1.0  # train with a camera this many times wider and higher (docs/agents.md)
-    her_ratio: float = 0.8
-    lr_anneal_from: int | None = None  # None: constant learning rates; else from this transition on both
-    lr_anneal_to: float = 0.1  # fall linearly to this fraction of theirs at total_steps (learning_rate_factor)
-    buffer_episodes: int = 20_000
-    learning_starts: int = 2_000  # transitions collected before the first update
-    updates_per_step: float = 0.4  # gradient updates per collected transition (the paper: 20 per 50-step episode)
-    eval_every: int = 5_000
-    eval_episodes: int = 200
-    eval_max_steps: int = 10
-    eval_epsilon: float = 0.1
-    eval_seed: int = 12345
-    run_dir: str | None = None  # default runs/<beamline>-<agent>-<seed>
+    """Every option of a training run, each declared once: the default, its help with the unit and the type
+    that checks its range (``cli.option``); the command line is generated from these fields and the agent's
+    (:class:`~rl.agents.DDPGConfig`), and a saved ``config.json`` is checked against them."""
+
+    beamline: str = option("beamline YAML file", default="beamlines/system1.yaml")
+    backend: str = option("environment: the ray tracer or a surrogate", default="raytrace", choices=BACKENDS)
+    surrogate: str | None = option("surrogate checkpoint, for --backend surrogate", cli.existing_file, default=None)
+    agent: str = option(
+        "the actor: attention (the paper's), no-attention (its ablation) or ddpg (plain)",
+        default="attention",
+        choices=ACTORS,
+    )
+    seed: int = option("seed of everything random in the run", cli.seed, default=42)
+    device: str = option("torch device of the networks and the backend", cli.device, default="cpu")
+    # with 0.4 updates each, 250 000 transitions are the paper's 100 000 updates
+    total_steps: int = option("environment transitions to collect in all", cli.int_range(1, 10**9), default=250_000)
+    num_envs: int = option(
+        "environments stepped together (one batched trace per step)", cli.int_range(1, 4096), default=16
+    )
+    max_steps: int = option("training episode length, steps", cli.int_range(1, 1000), default=50)
+    epsilon: float = option(
+        "training success threshold on WMAE, mm", cli.float_range(0, 1000, low_open=True), default=0.05
+    )
+    observe_dofs: bool = option(
+        "give the actor the motor positions too (the paper's input is [s_t; s_e])", default=False
+    )
+    observe_moves: bool = option(
+        "give the actor the moves since the episode began (what encoders report; docs/sim2real.md)", default=False
+    )
+    randomize: str | None = option(
+        "domain-randomisation spec (YAML; docs/sim2real.md): each episode another machine",
+        cli.existing_file,
+        default=None,
+    )
+    camera_scale: float = option(
+        "train with a camera this many times wider and higher (>= 1): exploration that carries the spot past "
+        "the sensor's edge does not end the episode; starts, targets and evaluation stay on the file's camera",
+        cli.float_range(0, 100, low_open=True),
+        default=1.0,
+    )
+    her_ratio: float = option(
+        "fraction of sampled transitions relabelled with a future goal", cli.probability, default=0.8
+    )
+    lr_anneal_from: int | None = option(  # None: constant learning rates (learning_rate_factor)
+        "from this transition on, the actor's and critic's learning rates fall linearly to --lr-anneal-to "
+        "times theirs at --total-steps (a resumed run may add it)",
+        cli.nonnegative_int,
+        default=None,
+    )
+    lr_anneal_to: float = option(
+        "fraction of the learning rates left at --total-steps (with --lr-anneal-from)", cli.probability, default=0.1
+    )
+    buffer_episodes: int = option("episodes the replay buffer holds", cli.int_range(1, 10**7), default=20_000)
+    learning_starts: int = option(
+        "transitions collected before the first update", cli.int_range(0, 10**9), default=2_000
+    )
+    updates_per_step: float = option(  # the paper: 20 updates per 50-step episode
+        "gradient updates per collected transition", cli.float_range(0, 100, low_open=True), default=0.4
+    )
+    eval_every: int = option("transitions between evaluations", cli.int_range(1, 10**9), default=5_000)
+    eval_episodes: int = option(
+        "fixed (initial, target) pairs of each evaluation", cli.int_range(1, 100_000), default=200
+    )
+    eval_max_steps: int = option("steps per evaluation episode", cli.int_range(1, 1000), default=10)
+    eval_epsilon: float = option(
+        "evaluation success threshold on WMAE, mm", cli.float_range(0, 1000, low_open=True), default=0.1
+    )
+    eval_seed: int = option("seed of the evaluation pairs", cli.seed, default=12345)
+    run_dir: str | None = option("run folder (default runs/<beamline>-<agent>-<seed>)", cli.output_folder, default=None)
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
+
+
+DDPG_FIELDS = frozenset(f.name for f in dataclasses.fields(DDPGConfig))
 
 
 class Interrupted(Exception):
@@ -478,59 +524,11 @@ def plot_learning_curve(run_dir: Path) -> Path:
     return plot_learning_curves([run_dir], Path(run_dir) / "learning_curve.png")
 
 
-CHOICES = {"agent": list(ACTORS), "backend": ["raytrace", "surrogate"]}
-OPTIONS = {  # option: (type that checks its range, help with its unit)
-    "beamline": (str, "beamline YAML file"),
-    "backend": (str, "environment: the ray tracer or a surrogate"),
-    "surrogate": (cli.existing_file, "surrogate checkpoint, for --backend surrogate"),
-    "agent": (str, "the actor: attention (the paper's), no-attention (its ablation) or ddpg (plain)"),
-    "seed": (cli.seed, "seed of everything random in the run"),
-    "device": (cli.device, "torch device of the networks and the backend"),
-    "total_steps": (cli.int_range(1, 10**9), "environment transitions to collect in all"),
-    "num_envs": (cli.int_range(1, 4096), "environments stepped together (one batched trace per step)"),
-    "max_steps": (cli.int_range(1, 1000), "training episode length, steps"),
-    "epsilon": (cli.float_range(0, 1000, low_open=True), "training success threshold on WMAE, mm"),
-    "observe_dofs": (None, "give the actor the motor positions too (the paper's input is [s_t; s_e])"),
-    "observe_moves": (None, "give the actor the moves since the episode began (what encoders report)"),
-    "camera_scale": (
-        cli.float_range(0, 100, low_open=True),
-        "train with a camera this many times wider and higher (>= 1): exploration that carries the spot past "
-        "the sensor's edge does not end the episode; starts, targets and evaluation stay on the file's camera",
-    ),
-    "randomize": (
-        cli.existing_file,
-        "domain-randomisation spec (YAML; docs/sim2real.md): each episode another machine",
-    ),
-    "her_ratio": (cli.probability, "fraction of sampled transitions relabelled with a future goal"),
-    "lr_anneal_from": (
-        cli.nonnegative_int,
-        "from this transition on, the actor's and critic's learning rates fall linearly to --lr-anneal-to "
-        "times theirs at --total-steps (a resumed run may add it)",
-    ),
-    "lr_anneal_to": (cli.probability, "fraction of the learning rates left at --total-steps (with --lr-anneal-from)"),
-    "buffer_episodes": (cli.int_range(1, 10**7), "episodes the replay buffer holds"),
-    "learning_starts": (cli.int_range(0, 10**9), "transitions collected before the first update"),
-    "updates_per_step": (cli.float_range(0, 100, low_open=True), "gradient updates per collected transition"),
-    "eval_every": (cli.int_range(1, 10**9), "transitions between evaluations"),
-    "eval_episodes": (cli.int_range(1, 100_000), "fixed (initial, target) pairs of each evaluation"),
-    "eval_max_steps": (cli.int_range(1, 1000), "steps per evaluation episode"),
-    "eval_epsilon": (cli.float_range(0, 1000, low_open=True), "evaluation success threshold on WMAE, mm"),
-    "eval_seed": (cli.seed, "seed of the evaluation pairs"),
-    "run_dir": (cli.output_folder, "run folder (default runs/<beamline>-<agent>-<seed>)"),
-    "hidden": (cli.int_range(1, 8192), "hidden units per layer"),
-    "actor_lr": (cli.float_range(0, 1, low_open=True), "actor learning rate"),
-    "critic_lr": (cli.float_range(0, 1, low_open=True), "critic learning rate"),
-    "gamma": (cli.probability, "discount factor"),
-    "tau": (cli.probability, "soft target update rate"),
-    "sigma": (cli.float_range(0, 10), "exploration noise, standard deviation of the action"),
-    "batch_size": (cli.int_range(1, 65536), "transitions per gradient update"),
-    "goal_error": (None, "give actor and critic the goal error s_e - spot and tanh of it over --goal-error-scale"),
-    "goal_error_scale": (
-        cli.float_range(0, 1000, low_open=True),
-        "scale of the fine copy of the goal error, mm (with --goal-error)",
-    ),
-    "clip_target": (None, "clip the critic's TD targets at 0, the most any return can be (rewards are never positive)"),
-}
+def option_fields() -> list[tuple[dataclasses.Field, object]]:
+    """Every option of ``rl.train`` with its default: TrainConfig's fields, then its agent's (DDPGConfig)."""
+    defaults = TrainConfig()
+    fields = [(f, getattr(defaults, f.name)) for f in dataclasses.fields(TrainConfig) if f.name != "ddpg"]
+    return fields + [(f, getattr(defaults.ddpg, f.name)) for f in dataclasses.fields(DDPGConfig)]
 
 
 def build_parser() -> cli.Parser:
@@ -540,42 +538,17 @@ def build_parser() -> cli.Parser:
     parser.add_argument(
         "--overwrite", action="store_true", help="start afresh in a run folder that already holds a run (deletes it)"
     )
-    defaults = TrainConfig()
-    fields = [(f.name, getattr(defaults, f.name)) for f in dataclasses.fields(TrainConfig) if f.name != "ddpg"]
-    fields += [(f.name, getattr(defaults.ddpg, f.name)) for f in dataclasses.fields(DDPGConfig)]
-    for name, value in fields:
-        flag = f"--{name.replace('_', '-')}"
-        kind, text = OPTIONS[name]
-        text = text if value is None else f"{text} (default: {value})"
-        if isinstance(value, bool):
-            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=text)
-        elif name in CHOICES:
-            parser.add_argument(flag, choices=CHOICES[name], default=None, help=text)
-        else:
-            parser.add_argument(flag, type=kind, default=None, help=text)
+    cli.add_config_options(parser, option_fields())
     return parser
 
 
 def check_config(config: TrainConfig, where: str) -> None:
     """Check every option's value as the command line would (a run's config.json may have been edited)."""
-    values = {f.name: getattr(config, f.name) for f in dataclasses.fields(TrainConfig) if f.name != "ddpg"}
-    values |= {f.name: getattr(config.ddpg, f.name) for f in dataclasses.fields(DDPGConfig)}
-    for name, value in values.items():
-        kind = OPTIONS.get(name, (None, ""))[0]
-        if name in CHOICES and value not in CHOICES[name]:
-            raise CheckpointError(f"{where}: {name} {value!r}: expected one of {CHOICES[name]}")
-        if kind is None:
-            if name in OPTIONS and not isinstance(value, bool):
-                raise CheckpointError(f"{where}: {name} must be true or false, not {value!r}")
-            continue
-        if value is None or kind is str:
-            continue
-        if isinstance(value, bool) or not isinstance(value, int | float | str):
-            raise CheckpointError(f"{where}: {name} {value!r} is not a {kind.__name__}")
-        try:
-            kind(str(value))
-        except argparse.ArgumentTypeError as error:
-            raise CheckpointError(f"{where}: {name}: {error}") from None
+    for f, _ in option_fields():
+        value = getattr(config.ddpg if f.name in DDPG_FIELDS else config, f.name)
+        problem = cli.config_value_problem(f, value)
+        if problem:
+            raise CheckpointError(f"{where}: {problem}")
 
 
 def read_run_config(path: Path, run: str) -> TrainConfig:

@@ -24,27 +24,36 @@ import numpy as np
 import torch
 from torch import nn
 
+from optics_twin import cli
+from optics_twin.cli import option
 from rl.agents.networks import ACTORS, Critic, RunningNormaliser
 
 
 @dataclass
 class DDPGConfig:
-    """Hyper-parameters; defaults are the paper's code's."""
+    """Hyper-parameters, each declared once with its help (``rl.train``'s options); defaults are the paper's code's."""
 
-    hidden: int = 500
-    actor_lr: float = 3e-4
-    critic_lr: float = 3e-4
-    gamma: float = 0.98
-    tau: float = 0.005
-    sigma: float = 0.1
-    batch_size: int = 256
+    hidden: int = option("hidden units per layer", cli.int_range(1, 8192), default=500)
+    actor_lr: float = option("actor learning rate", cli.float_range(0, 1, low_open=True), default=3e-4)
+    critic_lr: float = option("critic learning rate", cli.float_range(0, 1, low_open=True), default=3e-4)
+    gamma: float = option("discount factor", cli.probability, default=0.98)
+    tau: float = option("soft target update rate", cli.probability, default=0.005)
+    sigma: float = option("exploration noise, standard deviation of the action", cli.float_range(0, 10), default=0.1)
+    batch_size: int = option("transitions per gradient update", cli.int_range(1, 65536), default=256)
     # Every reward is minus a WMAE or the beam-lost penalty, so no return exceeds 0: a TD target above it
     # is an overestimate, and without the clip the critic's grew without bound past ~100k transitions
     # (docs/performance.md). OpenAI's HER clips its targets the same way.
-    clip_target: bool = True
-    # Append the goal error e = s_e - spot and tanh(e / goal_error_scale) (mm) to the networks' input.
-    goal_error: bool = False
-    goal_error_scale: float = 0.1
+    clip_target: bool = option(
+        "clip the critic's TD targets at 0, the most any return can be (rewards are never positive)", default=True
+    )
+    goal_error: bool = option(
+        "give actor and critic the goal error s_e - spot and tanh of it over --goal-error-scale", default=False
+    )
+    goal_error_scale: float = option(
+        "scale of the fine copy of the goal error, mm (with --goal-error)",
+        cli.float_range(0, 1000, low_open=True),
+        default=0.1,
+    )
 
 
 def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
