@@ -29,7 +29,6 @@ Exit status 0 when every trial finished, 1 when some failed, 2 on bad input.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import itertools
 import json
@@ -43,10 +42,11 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from optics_twin import cli
-from optics_twin.checkpoint_io import atomic_write, atomic_write_rows, atomic_write_text
+from optics_twin.checkpoint_io import atomic_write_rows, atomic_write_text
 from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from optics_twin.schema import read_yaml
 from rl.evaluate import HELD_OUT_EPSILONS
+from rl.learning_curves import plot_sweep_curves
 
 MAX_TRIALS = 1000
 
@@ -244,37 +244,11 @@ def summarise(spec: SweepSpec, trials: list[Trial], out: Path) -> list[dict]:
         lines.append(f"| {row['recipe']} | {row['seeds']} | " + " | ".join(cells) + " |")
     atomic_write_text(out / "table.md", "\n".join(lines) + "\n")
     atomic_write_rows(out / "table.csv", rows)
-    plot_curves(trials, out / "curves.png", spec.name)
-    return rows
-
-
-def plot_curves(trials: list[Trial], path: Path, name: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    colours = {r: f"C{i % 10}" for i, r in enumerate(dict.fromkeys(t.recipe for t in trials))}
+    by_recipe: dict[str, list[Path]] = {}
     for trial in trials:
-        metrics = trial.run_dir / "metrics.csv"
-        if not metrics.is_file():
-            continue
-        with open(metrics, newline="") as handle:
-            rows = [r for r in csv.DictReader(handle) if r.get("kind") == "eval" and r.get("coverage")]
-        if rows:
-            steps = [int(r["step"]) for r in rows]
-            ax.plot(steps, [float(r["coverage"]) for r in rows], color=colours[trial.recipe], alpha=0.8, lw=1)
-    for recipe, colour in colours.items():
-        ax.plot([], [], color=colour, label=recipe)
-    ax.set_xlabel("environment steps")
-    ax.set_ylabel("selection coverage")
-    ax.set_title(f"sweep {name}: every trial")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110))  # whole or not at all
-    plt.close(fig)
+        by_recipe.setdefault(trial.recipe, []).append(trial.run_dir)
+    plot_sweep_curves(by_recipe, out / "curves.png", spec.name)
+    return rows
 
 
 def build_parser() -> cli.Parser:

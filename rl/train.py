@@ -17,7 +17,6 @@ Units: the environment's (mm, degrees); see docs/agents.md for every option.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import json
 import os
@@ -34,7 +33,7 @@ from optics_twin import cli
 from optics_twin.backends import BACKENDS, make_backend
 from optics_twin.beamline import load
 from optics_twin.camera_view import CameraView
-from optics_twin.checkpoint_io import atomic_write, check_same_beamline
+from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.cli import option
 from optics_twin.errors import CheckpointError, OpticsTwinError, UsageError, error_exit
 from optics_twin.npz import load_arrays
@@ -44,6 +43,7 @@ from rl.agents import ACTORS, DDPG, DDPGConfig, HindsightBuffer
 from rl.aligners.policy import PolicyView
 from rl.env import AlignmentTask, BeamlineAlignVector
 from rl.evaluate import evaluation_pairs, run_episodes
+from rl.learning_curves import plot_learning_curve
 
 
 @dataclass
@@ -182,45 +182,84 @@ def train(config: TrainConfig, resume: bool = False, overwrite: bool = False) ->
 
 
 def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path, saved_config: dict | None) -> Path:
-    beamline_name = Path(config.beamline).stem
     # exploration may carry the spot past the sensor's edge; checked before anything is written
     camera = training_view(config)
     run_folder.check(run_dir, asdict(config), resume, overwrite, saved_config)  # again, now that it is locked
-    torch.manual_seed(config.seed)
-    rng = np.random.default_rng(config.seed)
+    run = Training(config, run_dir, camera)
+    if resume and not run.restore():
+        return run_dir
+    run_folder.prepare(run_dir, asdict(config), resume, overwrite, saved_config)  # everything checked: now write
+    run.begin(run_folder.RunLog(run_dir, resume_step=run.step if resume else None))
+    try:
+        while run.step < config.total_steps:
+            run.collect()
+            run.learn()
+            run.report()
+            if run.step % config.eval_every < config.num_envs or run.step >= config.total_steps:
+                run.evaluate_and_checkpoint()
+    except KeyboardInterrupt:
+        run.stop()
+        raise Interrupted(run_dir, run.step) from None
+    run.finish()
+    plot_learning_curve(run_dir)
+    return run_dir
 
-    # --- environments: N copies stepped as one batched backend call -------------------------------
-    backend = training_backend(config, camera) if config.randomize or camera else config.backend
-    envs = BeamlineAlignVector(
-        num_envs=config.num_envs,
-        beamline=config.beamline,
-        backend=backend,
-        surrogate=config.surrogate,
-        epsilon=config.epsilon,
-        max_steps=config.max_steps,
-        device=config.device,
-        **(on_the_real_camera(camera) if camera else {}),
-    )
-    task, beamline = envs.task, envs.beamline
-    if config.randomize or camera:  # evaluate on the file's machine, seen through the file's camera
-        beamline = load(config.beamline) if camera else beamline
-        task = AlignmentTask(make_backend("raytrace", beamline), epsilon=config.epsilon, max_steps=config.max_steps)
-    n_dofs = task.n_dofs
-    view = PolicyView.of(asdict(config))
-    state_dim = view.state_dim(n_dofs)
-    eval_pairs = evaluation_pairs(task, config.eval_episodes, config.eval_seed)
 
-    agent = DDPG(config.agent, state_dim + 4, n_dofs, config.ddpg, device=config.device)
-    check_memory(config, state_dim, n_dofs)
-    buffer = HindsightBuffer(config.buffer_episodes, config.max_steps, state_dim, n_dofs, config.her_ratio)
-    step, episodes, updates, best = 0, 0, 0, (-1.0, -np.inf)
-    if resume:
+class Training:
+    """A run in progress: its environments (N copies stepped as one batched backend call), the agent, the
+    hindsight buffer, the episodes under construction and the counters. :func:`train` drives it, one
+    batch of transitions at a time: :meth:`collect`, :meth:`learn`, :meth:`report`, and at every
+    ``eval_every`` transitions :meth:`evaluate_and_checkpoint`."""
+
+    def __init__(self, config: TrainConfig, run_dir: Path, camera: CameraView | None):
+        self.config, self.run_dir = config, run_dir
+        torch.manual_seed(config.seed)
+        self.rng = np.random.default_rng(config.seed)
+        backend = training_backend(config, camera) if config.randomize or camera else config.backend
+        self.envs = BeamlineAlignVector(
+            num_envs=config.num_envs,
+            beamline=config.beamline,
+            backend=backend,
+            surrogate=config.surrogate,
+            epsilon=config.epsilon,
+            max_steps=config.max_steps,
+            device=config.device,
+            **(on_the_real_camera(camera) if camera else {}),
+        )
+        self.task, self.beamline = self.envs.task, self.envs.beamline
+        if config.randomize or camera:  # evaluate on the file's machine, seen through the file's camera
+            self.beamline = load(config.beamline) if camera else self.beamline
+            self.task = AlignmentTask(
+                make_backend("raytrace", self.beamline), epsilon=config.epsilon, max_steps=config.max_steps
+            )
+        n_dofs = self.task.n_dofs
+        self.view = PolicyView.of(asdict(config))
+        state_dim = self.view.state_dim(n_dofs)
+        self.eval_pairs = evaluation_pairs(self.task, config.eval_episodes, config.eval_seed)
+        self.agent = DDPG(config.agent, state_dim + 4, n_dofs, config.ddpg, device=config.device)
+        check_memory(config, state_dim, n_dofs)
+        self.buffer = HindsightBuffer(config.buffer_episodes, config.max_steps, state_dim, n_dofs, config.her_ratio)
+        self.step, self.episodes, self.updates, self.best = 0, 0, 0, (-1.0, -np.inf)
+        self.start_norm = np.zeros((config.num_envs, n_dofs), np.float32)  # where each episode's motors started
+        self.current: list[EpisodeRecord] = []
+        self.restarting = np.zeros(config.num_envs, bool)
+        self.recent: dict[str, list[float]] = {"return": [], "success": [], "final_wmae": [], "lost": []}
+        self.smoothed: dict[str, float] = {}  # moving averages of the training figures the progress bar shows
+        self.losses: dict[str, float] = {}
+        self.last_evaluation: dict = {}
+        self.updates_due = 0.0
+
+    # --- resume -------------------------------------------------------------------------------------
+    def restore(self) -> bool:
+        """Load ``last.pt`` and ``buffer.npz`` of the run folder, everything checked before it is used;
+        False where the run is at ``total_steps`` already (said on stderr: nothing to do)."""
+        run_dir, buffer = self.run_dir, self.buffer
         saved = checkpoints.load(run_dir / "last.pt")
-        check_same_beamline(beamline, saved, "run to resume")
+        check_same_beamline(self.beamline, saved, "run to resume")
         if saved.get("policy_only"):
             raise BeamlineError(f"{run_dir / 'last.pt'}: a policy-only export cannot resume training")
         try:
-            agent.load_state_dict(saved["agent"])
+            self.agent.load_state_dict(saved["agent"])
             stored = load_arrays(  # headers checked, bounded by the buffer these options make, before loading
                 run_dir / "buffer.npz",
                 (*HindsightBuffer.KEYS, "pair_id"),
@@ -242,172 +281,177 @@ def _train(config: TrainConfig, resume: bool, overwrite: bool, run_dir: Path, sa
                 f"--resume {run_dir}: its checkpoint does not fit these options (network or buffer shape; "
                 f"{str(error).splitlines()[0][:160]}); resume with the run's own options"
             ) from None
-        step, episodes, best = saved["step"], saved["episodes"], tuple(saved["best"])
-        updates = saved.get("updates", 0)
-        rng.bit_generator.state = saved["rng"]
+        self.step, self.episodes, self.best = saved["step"], saved["episodes"], tuple(saved["best"])
+        self.updates = saved.get("updates", 0)
+        self.rng.bit_generator.state = saved["rng"]
         torch.set_rng_state(saved["torch_rng"])
-        if step >= config.total_steps:
+        if self.step >= self.config.total_steps:
             print(
-                f"{run_dir}: already at step {step} of --total-steps {config.total_steps}: nothing to do "
+                f"{run_dir}: already at step {self.step} of --total-steps {self.config.total_steps}: nothing to do "
                 "(give a larger --total-steps to continue)",
                 file=sys.stderr,
             )
-            return run_dir
-    run_folder.prepare(run_dir, asdict(config), resume, overwrite, saved_config)  # everything checked: now write
-    log = run_folder.RunLog(run_dir, resume_step=step if resume else None)
+            return False
+        return True
 
-    start_norm = np.zeros((config.num_envs, n_dofs), np.float32)  # where each episode's motors started
+    # --- the episodes under construction ------------------------------------------------------------
+    def begin(self, log: run_folder.RunLog) -> None:
+        """Reset every environment (a seed from the run's generator) and start the clock and progress bar."""
+        self.log = log
+        self.obs, _ = self.envs.reset(seed=int(self.rng.integers(2**31)))
+        self.start_norm[:] = self.obs["observation"][:, 4:]
+        for i in range(self.config.num_envs):
+            self.start_episode(i, self.obs)
+        self.started = time.perf_counter()
+        name = f"{Path(self.config.beamline).stem} {self.config.agent}"
+        self.progress = tqdm(total=self.config.total_steps, initial=self.step, desc=name, unit="step")
 
-    def policy_state(obs):
-        return view.features(obs["achieved_goal"], obs["observation"][:, 4:], start_norm)
+    def policy_state(self, obs) -> np.ndarray:
+        return self.view.features(obs["achieved_goal"], obs["observation"][:, 4:], self.start_norm)
 
-    def save(name: str, evaluation: dict, pair_id: str | None = None) -> None:
+    def start_episode(self, i: int, obs) -> None:
+        self.start_norm[i] = obs["observation"][i, 4:]
+        record = EpisodeRecord([self.policy_state(obs)[i]], [obs["achieved_goal"][i]], obs["desired_goal"][i])
+        if i < len(self.current):
+            self.current[i] = record
+        else:
+            self.current.append(record)
+
+    # --- the steps of the loop ----------------------------------------------------------------------
+    def collect(self) -> None:
+        """One step of every environment: the actor with Gaussian exploration noise (untrained during the
+        warm-up, as in the paper's code: uniform random moves of up to half a range would lose the beam at
+        once); each transition recorded, a finished episode into the hindsight buffer."""
+        obs, config = self.obs, self.config
+        x = np.concatenate([self.policy_state(obs), obs["desired_goal"]], axis=1)
+        actions, _ = self.agent.act(x, self.rng, noise=True)
+        next_obs, rewards, terminated, truncated, info = self.envs.step(actions)
+        for i in range(config.num_envs):
+            if self.restarting[i]:  # next-step autoreset: this step only started a new episode
+                self.start_episode(i, next_obs)
+                continue
+            ep = self.current[i]
+            ep.actions.append(actions[i])
+            ep.states.append(self.policy_state(next_obs)[i])
+            ep.achieved.append(next_obs["achieved_goal"][i])
+            ep.lost.append(bool(info["beam_lost"][i]))
+            ep.total_return += float(rewards[i])
+            if terminated[i] or truncated[i]:
+                self.buffer.add_episode(
+                    np.array(ep.states), np.array(ep.achieved), ep.desired, np.array(ep.actions), np.array(ep.lost)
+                )
+                self.episodes += 1
+                self.recent["return"].append(ep.total_return)
+                self.recent["success"].append(float(info["is_success"][i]))
+                self.recent["lost"].append(float(info["beam_lost"][i]))
+                if np.isfinite(info["wmae"][i]):
+                    self.recent["final_wmae"].append(float(info["wmae"][i]))
+        self.restarting = terminated | truncated
+        self.obs = next_obs
+        self.step += config.num_envs
+        self.progress.update(config.num_envs)
+
+    def learn(self) -> None:
+        """The updates due for the transitions collected (``updates_per_step`` each), once learning started."""
+        config, agent = self.config, self.agent
+        if self.step < config.learning_starts or self.buffer.size == 0:
+            return
+        self.updates_due += config.updates_per_step * config.num_envs
+        if config.lr_anneal_from is not None:
+            agent.scale_learning_rates(learning_rate_factor(config, self.step))
+        while self.updates_due >= 1.0:
+            batch = self.buffer.sample(
+                config.ddpg.batch_size, self.rng, self.envs.compute_reward, self.envs.compute_terminated
+            )
+            inputs = agent.inputs(batch["states"], batch["goals"])
+            agent.normaliser.update(inputs)
+            self.updates_due -= 1.0
+            self.losses = agent.update(batch, with_info=self.updates_due < 1.0, inputs=inputs) or self.losses
+            self.updates += 1
+
+    def report(self) -> None:
+        """Every 20 batches: the training figures of the episodes finished since, to the log and the bar."""
+        recent = self.recent
+        if not recent["return"] or (self.step // self.config.num_envs) % 20 != 0:
+            return
+        values: dict[str, float | int | str] = {
+            "episodes": self.episodes,
+            "return": float(np.mean(recent["return"])),
+            "success": float(np.mean(recent["success"])),
+            "beam_lost": float(np.mean(recent["lost"])),
+            "final_wmae": float(np.median(recent["final_wmae"])) if recent["final_wmae"] else "",
+            "updates": self.updates,
+            "seconds": time.perf_counter() - self.started,
+            **self.losses,
+        }
+        self.log.log(self.step, "train", values)
+        smoothed = self.smoothed
+        for key in ("return", "success", "beam_lost", "final_wmae"):
+            value = values[key]
+            if isinstance(value, float):  # "" where no episode reported it yet
+                smoothed[key] = 0.9 * smoothed.get(key, value) + 0.1 * value
+        self.progress.set_postfix(
+            ret=f"{smoothed['return']:.2f}",
+            success=f"{smoothed['success']:.2f}",
+            lost=f"{smoothed['beam_lost']:.2f}",
+            wmae=f"{smoothed['final_wmae']:.3f}" if "final_wmae" in smoothed else "-",
+        )
+        self.recent = {k: [] for k in recent}
+
+    def evaluate_and_checkpoint(self) -> None:
+        """The deterministic policy on the fixed evaluation pairs; ``best.pt`` where it beats the best so far
+        (coverage, then fewer steps), and a resumable ``last.pt`` + ``buffer.npz`` every time."""
+        config = self.config
+        tqdm.write(f"step {self.step}: evaluating on {len(self.eval_pairs[0])} fixed pairs ...")
+        result = run_episodes(
+            self.agent, self.task, self.eval_pairs, config.eval_max_steps, config.eval_epsilon, self.view
+        )
+        evaluation = self.last_evaluation = result.summary()
+        seconds = time.perf_counter() - self.started
+        self.log.log(self.step, "eval", {**evaluation, "updates": self.updates, "seconds": seconds})
+        score = (evaluation["coverage"], -evaluation["avg_k"])
+        if score > self.best:
+            self.best = score
+            self.save("best.pt", evaluation)
+        self.save_resumable(evaluation)
+        tqdm.write(
+            f"step {self.step}: eval coverage {evaluation['coverage']:.3f} avg(k) {evaluation['avg_k']:.2f} "
+            f"(eps {config.eval_epsilon}, max-steps {config.eval_max_steps}); best {self.best[0]:.3f}"
+        )
+
+    # --- checkpoints --------------------------------------------------------------------------------
+    def save(self, name: str, evaluation: dict, pair_id: str | None = None) -> None:
         extra = {
-            "step": step,
-            "episodes": episodes,
-            "updates": updates,
-            "best": list(best),
+            "step": self.step,
+            "episodes": self.episodes,
+            "updates": self.updates,
+            "best": list(self.best),
             "evaluation": evaluation,
-            "rng": rng.bit_generator.state,
+            "rng": self.rng.bit_generator.state,
             "torch_rng": torch.get_rng_state(),
-            "buffer_position": buffer.position,
-            "buffer_size": buffer.size,
+            "buffer_position": self.buffer.position,
+            "buffer_size": self.buffer.size,
         }
         if pair_id:
             extra["pair_id"] = pair_id
-        checkpoints.save(run_dir / name, agent, asdict(config), beamline, extra)
+        checkpoints.save(self.run_dir / name, self.agent, asdict(self.config), self.beamline, extra)
 
-    def save_resumable(evaluation: dict) -> None:
+    def save_resumable(self, evaluation: dict) -> None:
         # the buffer first, then the checkpoint, both carrying one id: a kill between the two writes leaves a
         # pair that resume recognises as mismatched instead of resuming an agent with another save's buffer
         pair_id = os.urandom(8).hex()
-        run_folder.save_buffer(run_dir / "buffer.npz", {**buffer.state_dict(), "pair_id": np.array(pair_id)})
-        save("last.pt", evaluation, pair_id)
+        run_folder.save_buffer(self.run_dir / "buffer.npz", {**self.buffer.state_dict(), "pair_id": np.array(pair_id)})
+        self.save("last.pt", evaluation, pair_id)
 
-    def evaluate() -> dict:
-        tqdm.write(f"step {step}: evaluating on {len(eval_pairs[0])} fixed pairs ...")
-        result = run_episodes(agent, task, eval_pairs, config.eval_max_steps, config.eval_epsilon, view)
-        return result.summary()
+    def stop(self) -> None:
+        """Interrupted: a resumable checkpoint of where the run is."""
+        self.progress.close()
+        self.save_resumable(self.last_evaluation)
+        self.log.close()
 
-    # --- per-environment episode under construction ----------------------------------------------
-    obs, _ = envs.reset(seed=int(rng.integers(2**31)))
-    start_norm[:] = obs["observation"][:, 4:]
-    current: list[EpisodeRecord] = []
-
-    def start(i, obs):
-        start_norm[i] = obs["observation"][i, 4:]
-        record = EpisodeRecord([policy_state(obs)[i]], [obs["achieved_goal"][i]], obs["desired_goal"][i])
-        if i < len(current):
-            current[i] = record
-        else:
-            current.append(record)
-
-    for i in range(config.num_envs):
-        start(i, obs)
-    restarting = np.zeros(config.num_envs, bool)
-    recent: dict[str, list[float]] = {"return": [], "success": [], "final_wmae": [], "lost": []}
-    smoothed: dict[str, float] = {}  # exponential moving averages of the training figures the progress bar shows
-    losses: dict[str, float] = {}
-    last_evaluation: dict = {}
-    started = time.perf_counter()
-    updates_due = 0.0
-    progress = tqdm(total=config.total_steps, initial=step, desc=f"{beamline_name} {config.agent}", unit="step")
-    try:
-        while step < config.total_steps:
-            # --- act: the actor with Gaussian exploration noise (untrained during the warm-up, as in the
-            # paper's code: uniform random moves of up to half a range would lose the beam at once) ------
-            x = np.concatenate([policy_state(obs), obs["desired_goal"]], axis=1)
-            actions, _ = agent.act(x, rng, noise=True)
-            next_obs, rewards, terminated, truncated, info = envs.step(actions)
-
-            # --- record transitions; a finished episode goes to the hindsight buffer -------------------
-            for i in range(config.num_envs):
-                if restarting[i]:  # next-step autoreset: this step only started a new episode
-                    start(i, next_obs)
-                    continue
-                ep = current[i]
-                ep.actions.append(actions[i])
-                ep.states.append(policy_state(next_obs)[i])
-                ep.achieved.append(next_obs["achieved_goal"][i])
-                ep.lost.append(bool(info["beam_lost"][i]))
-                ep.total_return += float(rewards[i])
-                if terminated[i] or truncated[i]:
-                    buffer.add_episode(
-                        np.array(ep.states),
-                        np.array(ep.achieved),
-                        ep.desired,
-                        np.array(ep.actions),
-                        np.array(ep.lost),
-                    )
-                    episodes += 1
-                    recent["return"].append(ep.total_return)
-                    recent["success"].append(float(info["is_success"][i]))
-                    recent["lost"].append(float(info["beam_lost"][i]))
-                    if np.isfinite(info["wmae"][i]):
-                        recent["final_wmae"].append(float(info["wmae"][i]))
-            restarting = terminated | truncated
-            obs = next_obs
-            step += config.num_envs
-            progress.update(config.num_envs)
-
-            # --- learn -------------------------------------------------------------------------------
-            if step >= config.learning_starts and buffer.size > 0:
-                updates_due += config.updates_per_step * config.num_envs
-                if config.lr_anneal_from is not None:
-                    agent.scale_learning_rates(learning_rate_factor(config, step))
-                while updates_due >= 1.0:
-                    batch = buffer.sample(config.ddpg.batch_size, rng, envs.compute_reward, envs.compute_terminated)
-                    inputs = agent.inputs(batch["states"], batch["goals"])
-                    agent.normaliser.update(inputs)
-                    updates_due -= 1.0
-                    losses = agent.update(batch, with_info=updates_due < 1.0, inputs=inputs) or losses
-                    updates += 1
-
-            # --- log, evaluate, keep the best --------------------------------------------------------
-            if recent["return"] and (step // config.num_envs) % 20 == 0:
-                values: dict[str, float | int | str] = {
-                    "episodes": episodes,
-                    "return": float(np.mean(recent["return"])),
-                    "success": float(np.mean(recent["success"])),
-                    "beam_lost": float(np.mean(recent["lost"])),
-                    "final_wmae": float(np.median(recent["final_wmae"])) if recent["final_wmae"] else "",
-                    "updates": updates,
-                    "seconds": time.perf_counter() - started,
-                    **losses,
-                }
-                log.log(step, "train", values)
-                for key in ("return", "success", "beam_lost", "final_wmae"):
-                    value = values[key]
-                    if isinstance(value, float):  # "" where no episode reported it yet
-                        smoothed[key] = 0.9 * smoothed.get(key, value) + 0.1 * value
-                progress.set_postfix(
-                    ret=f"{smoothed['return']:.2f}",
-                    success=f"{smoothed['success']:.2f}",
-                    lost=f"{smoothed['beam_lost']:.2f}",
-                    wmae=f"{smoothed['final_wmae']:.3f}" if "final_wmae" in smoothed else "-",
-                )
-                recent = {k: [] for k in recent}
-            if step % config.eval_every < config.num_envs or step >= config.total_steps:
-                evaluation = last_evaluation = evaluate()
-                log.log(step, "eval", {**evaluation, "updates": updates, "seconds": time.perf_counter() - started})
-                score = (evaluation["coverage"], -evaluation["avg_k"])
-                if score > best:
-                    best = score
-                    save("best.pt", evaluation)
-                save_resumable(evaluation)
-                tqdm.write(
-                    f"step {step}: eval coverage {evaluation['coverage']:.3f} avg(k) {evaluation['avg_k']:.2f} "
-                    f"(eps {config.eval_epsilon}, max-steps {config.eval_max_steps}); best {best[0]:.3f}"
-                )
-    except KeyboardInterrupt:
-        progress.close()
-        save_resumable(last_evaluation)
-        log.close()
-        raise Interrupted(run_dir, step) from None
-    progress.close()
-    log.close()
-    plot_learning_curve(run_dir)
-    return run_dir
+    def finish(self) -> None:
+        self.progress.close()
+        self.log.close()
 
 
 def learning_rate_factor(config: TrainConfig, step: int) -> float:
@@ -456,72 +500,6 @@ def on_the_real_camera(view: CameraView) -> dict:
     centred on it, its beam-lost penalty (mm)."""
     width, height = view.sensor
     return {"start_window": (width / 2, height / 2), "lost_penalty": -(width + height)}
-
-
-def plot_learning_curves(
-    run_dirs: list[Path], path: Path, title: str | None = None, labels: list[str] | None = None
-) -> Path:
-    """Evaluation coverage (markers) and smoothed training success against environment steps, per run;
-    ``labels`` name the runs (default: the actor, the seed and what differs from the paper's settings)."""
-    import matplotlib
-    from matplotlib.figure import Figure  # drawn straight to a file: no pyplot, no backend switched
-
-    fig = Figure(figsize=(7, 4))
-    ax = fig.subplots()
-    colors = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
-    for i, (run_dir, color) in enumerate(zip(run_dirs, colors, strict=False)):
-        rows = list(csv.DictReader(open(Path(run_dir) / "metrics.csv")))
-        config = json.loads((Path(run_dir) / "config.json").read_text())
-        label = labels[i] if labels else _run_label(config)
-        train_rows = [r for r in rows if r["kind"] == "train" and r["success"] != ""]
-        if train_rows:
-            steps = np.array([int(r["step"]) for r in train_rows])
-            success = np.array([float(r["success"]) for r in train_rows])
-            window = max(1, len(success) // 30)
-            smooth = np.convolve(success, np.ones(window) / window, mode="valid")
-            ax.plot(steps[window - 1 :], smooth, color=color, lw=0.8, alpha=0.5)
-        eval_rows = [r for r in rows if r["kind"] == "eval"]
-        ax.plot(
-            [int(r["step"]) for r in eval_rows],
-            [float(r["coverage"]) for r in eval_rows],
-            "o-",
-            color=color,
-            ms=3,
-            label=f"{label}: eval coverage (eps {config['eval_epsilon']}, {config['eval_max_steps']} steps)",
-        )
-    ax.plot([], [], color="0.5", lw=0.8, alpha=0.5, label="training success (at its run's training eps), smoothed")
-    ax.set_xlabel("environment steps")
-    ax.set_ylabel("fraction")
-    ax.set_ylim(0, 1)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
-    ax.set_title(title or Path(run_dirs[0]).name)
-    fig.tight_layout()
-    atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=120))  # whole or not at all
-    return path
-
-
-def _run_label(config: dict) -> str:
-    """The actor, the seed, and the noise and training eps where they differ from the defaults (the paper's)."""
-    parts = [config["agent"], f"seed {config['seed']}"]
-    if not config["ddpg"].get("clip_target"):
-        parts.append("no target clip")
-    if config["ddpg"].get("sigma", DDPGConfig.sigma) != DDPGConfig.sigma:
-        parts.append(f"sigma {config['ddpg']['sigma']}")
-    if config.get("epsilon", TrainConfig.epsilon) != TrainConfig.epsilon:
-        parts.append(f"train eps {config['epsilon']}")
-    if config.get("randomize"):
-        parts.append(f"DR {Path(config['randomize']).stem}")
-    if config["ddpg"].get("goal_error"):
-        parts.append("goal error")
-    if config.get("camera_scale", 1.0) != 1.0:
-        parts.append(f"camera x{config['camera_scale']:g}")
-    return ", ".join(parts)
-
-
-def plot_learning_curve(run_dir: Path) -> Path:
-    """The run's own learning curve, ``learning_curve.png`` in its directory."""
-    return plot_learning_curves([run_dir], Path(run_dir) / "learning_curve.png")
 
 
 def option_fields() -> list[tuple[dataclasses.Field, object]]:
