@@ -186,7 +186,7 @@ def test_cli_writes_a_valid_calibrated_file_that_traces_and_reports(tmp_path):
     path = tmp_path / "samples.npz"
     np.savez(path, params=data.dofs, state=data.states)
     out = tmp_path / "cal.yaml"
-    args = [str(SYSTEM1), "--data", str(path), "--out", str(out), "--fit", "poses,motion", "--rays", "64"]
+    args = ["fit", str(SYSTEM1), "--data", str(path), "--out", str(out), "--fit", "poses,motion", "--rays", "64"]
     assert calibrate_main(args + ["--iterations", "4", "--restarts", "1", "--max-samples", "50"]) == 0
     calibrated = optics_twin.load(out)
     assert calibrated.spec.calibration["data"]["sha256"] != "0" * 64
@@ -195,6 +195,43 @@ def test_cli_writes_a_valid_calibrated_file_that_traces_and_reports(tmp_path):
     states, valid = calibrated.state(np.zeros((1, 12)))
     assert valid.all() and np.isfinite(states).all()
     assert calibrate_main(["report", str(out), "--data", str(path)]) == 0
+
+
+@pytest.mark.parametrize(
+    "argv, says",
+    [
+        (["report", str(SYSTEM1), "--data", "d.npz", "--rays", "64"], "unrecognized arguments: --rays"),
+        (["size-readout", str(SYSTEM1), "--data", "d.npz", "--out", "n.yaml", "--holdout", "0.2"], "--holdout"),
+        (["fit", str(SYSTEM1), "--data", "d.npz"], "--out"),
+        ([str(SYSTEM1), "--data", "d.npz"], "--out"),  # no subcommand named: fit
+        (["fit", str(SYSTEM1), "--data", "d.npz", "--out", "c.yaml", "--rays", "8"], "--rays"),
+    ],
+)
+def test_each_subcommand_takes_only_its_own_options(argv, says, capsys):
+    with pytest.raises(SystemExit) as refused:
+        calibrate_main(argv)
+    err = capsys.readouterr().err
+    assert refused.value.code == 2 and says in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_command_a_calibrated_file_records_runs_again(tmp_path):
+    """Calibrated files record ``python -m optics_twin.calibrate BEAMLINE ...`` (fit, unnamed): it still
+    parses as a fit (written elsewhere: the shipped file itself is never overwritten)."""
+    import shlex
+
+    from optics_twin.calibrate.__main__ import COMMANDS, build_parser
+
+    commands = [
+        optics_twin.load(p).spec.calibration["command"] for p in (REPO / "beamlines").glob("*_calibrated*.yaml")
+    ]
+    recorded = [c for c in commands if c.startswith("python -m optics_twin.calibrate ")]
+    assert len(recorded) >= 2  # system1_calibrated.yaml, system2_calibrated.yaml
+    for command in recorded:
+        argv = shlex.split(command)[3:]  # after python -m optics_twin.calibrate
+        assert argv[0] not in COMMANDS, command
+        argv[argv.index("--out") + 1] = str(tmp_path / "again.yaml")
+        args = build_parser().parse_args(["fit", *argv])
+        assert args.command == "fit" and args.beamline.endswith(".yaml") and args.run.__name__ == "_fit"
 
 
 @pytest.mark.parametrize("problem", ["other beamline", "nan rows", "too few", "missing folder"])

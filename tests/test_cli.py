@@ -87,7 +87,8 @@ def test_an_output_files_missing_folder_is_made_and_a_file_in_the_way_is_refused
     "module, command",
     [
         ("optics_twin.trace", None),
-        ("optics_twin.calibrate.__main__", None),
+        ("optics_twin.calibrate.__main__", "fit"),
+        ("optics_twin.calibrate.__main__", "report"),
         ("rl.train", None),
         ("rl.evaluate", None),
         ("rl.benchmark", None),

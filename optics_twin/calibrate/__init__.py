@@ -1,6 +1,6 @@
 """Calibrate the twin to measurements: fit the beamline's real geometry through the differentiable tracer.
 
-    python -m optics_twin.calibrate beamlines/system1.yaml --data data/reference/system1_zemax.npz \\
+    python -m optics_twin.calibrate fit beamlines/system1.yaml --data data/reference/system1_zemax.npz \\
         --out beamlines/system1_calibrated.yaml
     python -m optics_twin.calibrate report beamlines/system1_calibrated.yaml \\
         --data data/reference/system1_zemax.npz
