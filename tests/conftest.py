@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import functools
 import os
 from pathlib import Path
 
@@ -15,6 +16,19 @@ os.environ.setdefault("TQDM_DISABLE", "1")  # progress bars are for people, not 
 
 REPO = Path(__file__).resolve().parents[1]
 REFERENCE = REPO / "data" / "reference"
+BEAMLINES = REPO / "beamlines"
+SYSTEM1 = BEAMLINES / "system1.yaml"
+SYSTEM2 = BEAMLINES / "system2.yaml"
+KB = BEAMLINES / "kb_synchrotron.yaml"
+
+
+@functools.cache
+def committed(name: str) -> Beamline:
+    """A committed beamline (``beamlines/<name>.yaml``), loaded once per test run. Beamlines are not changed
+    by tracing or by ``with_*`` copies; a test that needs to edit one loads its own."""
+    from optics_twin.beamline import load
+
+    return load(BEAMLINES / f"{name}.yaml")
 
 
 def tiny_train_config(run_dir, **changes):

@@ -7,14 +7,11 @@ import numpy as np
 import pytest
 import torch
 
-import optics_twin
 from rl.agents import DDPG, DDPGConfig, HindsightBuffer
 from rl.agents.ddpg import soft_update
 from rl.agents.networks import AttentionActor, MLPActor, NoAttentionActor
 from rl.env import BeamlineAlign
-from tests.conftest import REPO, tiny_train_config
-
-SYSTEM1 = str(REPO / "beamlines" / "system1.yaml")
+from tests.conftest import REPO, SYSTEM1, committed, tiny_train_config
 
 
 def test_actor_shapes_and_attention_weights_sum_to_one():
@@ -45,7 +42,7 @@ def test_soft_update_moves_targets_by_tau():
 
 
 def buffer_with_one_episode(lost_last=False):
-    env = BeamlineAlign(beamline=SYSTEM1)
+    env = BeamlineAlign(beamline=str(SYSTEM1))
     buffer = HindsightBuffer(10, max_steps=5, state_dim=4, n_actions=12, ratio=1.0)
     achieved = np.array([[0.0, 0.0, 0.1, 0.1], [0.5, 0.0, 0.1, 0.1], [1.0, 0.0, 0.1, 0.1], [1.5, 0.0, 0.1, 0.1]])
     if lost_last:
@@ -124,7 +121,7 @@ def test_short_training_run_improves_on_the_untrained_policy(short_run):
     trained, saved = load_agent(run_dir / "last.pt")
     untrained = DDPG("attention", 8, 12, DDPGConfig(hidden=128))
     torch.manual_seed(0)
-    task = AlignmentTask(BeamlineAlign(beamline=SYSTEM1).backend, max_steps=10)
+    task = AlignmentTask(BeamlineAlign(beamline=str(SYSTEM1)).backend, max_steps=10)
     pairs = evaluation_pairs(task, 100, seed=99)  # not the pairs it was evaluated on while training
     # 4 000 steps bring the spot near the target, not yet reliably within 0.1 mm: coverage at 0.1 mm was 0.09 with
     # one thread and 0.15 with two (float sums in another order), at 0.2 mm 0.32 and 0.31, from 0.03 untrained
@@ -204,7 +201,7 @@ def test_exported_policy_evaluates_like_the_full_checkpoint(short_run, tmp_path)
     slim_path = tmp_path / "policy.pt"
     slim = export_policy(run_dir / "best.pt", slim_path)
     assert set(slim["agent"]) == {"actor", "normaliser"} and slim["policy_only"]
-    task = AlignmentTask(BeamlineAlign(beamline=SYSTEM1).backend, max_steps=5)
+    task = AlignmentTask(BeamlineAlign(beamline=str(SYSTEM1)).backend, max_steps=5)
     pairs = evaluation_pairs(task, 20, seed=5)
     full, _ = load_agent(run_dir / "best.pt")
     policy, _ = load_agent(slim_path)
@@ -250,7 +247,7 @@ def test_a_positive_lost_penalty_is_refused():
     from rl.env import AlignmentTask
 
     with pytest.raises(ValueError, match="lost_penalty must be <= 0"):
-        AlignmentTask(RaytraceBackend(optics_twin.load(SYSTEM1)), lost_penalty=1.0)
+        AlignmentTask(RaytraceBackend(committed("system1")), lost_penalty=1.0)
 
 
 def test_resuming_a_run_made_before_the_clip_keeps_it_off(tmp_path):
@@ -258,7 +255,7 @@ def test_resuming_a_run_made_before_the_clip_keeps_it_off(tmp_path):
 
     run = tmp_path / "old"
     run.mkdir()
-    config = {"beamline": SYSTEM1, "ddpg": {"hidden": 32}}
+    config = {"beamline": str(SYSTEM1), "ddpg": {"hidden": 32}}
     (run / "config.json").write_text(json.dumps(config))
     parsed = parse_args(["--resume", str(run)])[0]
     assert parsed.ddpg.clip_target is False and parsed.ddpg.hidden == 32
@@ -289,7 +286,7 @@ def test_a_goal_error_agent_survives_its_checkpoint(tmp_path):
     agent = DDPG("attention", 8, 12, DDPGConfig(hidden=16, goal_error=True))
     agent.normaliser.update(agent.inputs(np.random.default_rng(0).normal(size=(64, 8))))
     config = {"ddpg": {"hidden": 16, "goal_error": True}, "observe_dofs": False}
-    save(tmp_path / "a.pt", agent, config, optics_twin.load(SYSTEM1), {})
+    save(tmp_path / "a.pt", agent, config, committed("system1"), {})
     loaded, _ = load_agent(tmp_path / "a.pt")
     x = np.random.default_rng(2).normal(size=(7, 8))
     assert np.array_equal(agent.act(x)[0], loaded.act(x)[0])
@@ -341,10 +338,10 @@ def test_training_with_a_wider_camera_keeps_the_files_beamline_and_camera(tmp_pa
 
     run_dir = train(tiny_train_config(tmp_path / "run", camera_scale=3.0))
     saved = checkpoints.load(run_dir / "best.pt")
-    real = optics_twin.load(SYSTEM1)
+    real = committed("system1")
     assert real.matches(saved["beamline_sha256"])  # evaluate and transfer see the file's beamline
     assert saved["config"]["camera_scale"] == 3.0
-    args = ["--beamline", SYSTEM1, "--run-dir", str(tmp_path / "r2"), "--total-steps", "32"]
+    args = ["--beamline", str(SYSTEM1), "--run-dir", str(tmp_path / "r2"), "--total-steps", "32"]
     assert main([*args, "--camera-scale", "0.5"]) == 2
     assert "can only be wider" in capsys.readouterr().err
     assert main([*args, "--camera-scale", "2", "--backend", "surrogate", "--surrogate", __file__]) == 2
@@ -371,6 +368,6 @@ def test_learning_rates_anneal_linearly_from_the_given_step_to_the_fraction_at_t
 
     resumed = parse_args(["--resume", str(run_dir), "--total-steps", "640", "--lr-anneal-from", "480"])[0]
     assert (resumed.lr_anneal_from, resumed.lr_anneal_to, resumed.total_steps) == (480, 0.25, 640)
-    args = ["--beamline", SYSTEM1, "--run-dir", str(tmp_path / "r2"), "--total-steps", "320"]
+    args = ["--beamline", str(SYSTEM1), "--run-dir", str(tmp_path / "r2"), "--total-steps", "320"]
     assert main([*args, "--lr-anneal-from", "320"]) == 2
     assert "--lr-anneal-from 320: must be before --total-steps 320" in capsys.readouterr().err

@@ -6,19 +6,16 @@ import numpy as np
 import pytest
 import torch
 
-import optics_twin
 from optics_twin.calibrate.model import CalibrationModel
 from rl.aligners import JacobianAligner, ModelAligner, model_jacobian, run_aligner
 from rl.aligners.model_based import _damped_step
 from rl.env import AlignmentTask
 from rl.evaluate import evaluation_pairs
-from tests.conftest import REPO
-
-SYSTEM1 = REPO / "beamlines" / "system1.yaml"
+from tests.conftest import REPO, committed
 
 
 def test_model_jacobian_is_the_finite_difference():
-    beamline = optics_twin.load(SYSTEM1)
+    beamline = committed("system1")
     dofs = np.random.default_rng(0).uniform(*beamline.dof_bounds, (4, 12)) * 0.3
     _, valid, jac = model_jacobian(beamline, dofs)
     assert valid.all()
@@ -33,7 +30,7 @@ def test_model_jacobian_is_the_finite_difference():
 def test_the_aligners_jacobian_near_the_edge_is_the_finite_difference_of_what_the_camera_reads():
     """Where the spot reaches the sensor's edge the aligner reads the real camera (the cut spot), else the
     unbounded model: its Jacobian is the derivative of that reading, row by row."""
-    beamline = optics_twin.load(SYSTEM1)
+    beamline = committed("system1")
     aligner = ModelAligner(beamline)
     dofs = np.random.default_rng(0).uniform(*beamline.dof_bounds, (60, 12))
     unbounded = aligner.view.beyond(dofs)[0]
@@ -82,13 +79,13 @@ class MachineBackend:
 
 @pytest.fixture(scope="module")
 def machine():
-    beamline = optics_twin.load(SYSTEM1)
+    beamline = committed("system1")
     changes = {"pose.m1.tilt_x": 1.0, "surface.m2.radius": 0.6, "motion.m2[x,x]": -0.5, "readout.scale.a": 1.0}
     return beamline, MachineBackend(beamline, changes)  # in units of each prior width (0.2 deg, 3 %, 0.1, 5 %)
 
 
 def test_model_aligner_on_the_twin_it_models():
-    beamline = optics_twin.load(SYSTEM1)
+    beamline = committed("system1")
     task = AlignmentTask(__import__("optics_twin.backends", fromlist=["x"]).RaytraceBackend(beamline), max_steps=10)
     pairs = evaluation_pairs(task, 24, seed=11)
     result = run_aligner(ModelAligner(beamline), task, pairs, 10, 0.05)
@@ -110,7 +107,7 @@ def test_model_aligner_converges_on_a_machine_that_is_not_its_model(machine):
 def test_a_perturbed_machine_is_one_fixed_draw_that_moves_the_spot():
     from optics_twin.randomize import PerturbedBackend, RandomizationSpec
 
-    beamline = optics_twin.load(SYSTEM1)
+    beamline = committed("system1")
     spec = RandomizationSpec.read(REPO / "beamlines" / "randomization.yaml")
     dofs = np.random.default_rng(2).uniform(-0.3, 0.3, (5, 12))
     first, again, other = (PerturbedBackend(beamline, spec, seed=s) for s in (3, 3, 4))
@@ -125,7 +122,7 @@ def test_targets_on_the_sensors_edge_are_reached_without_losing_the_beam():
     """A spot half off the camera reads as the camera reads it (clipped moments): a model that traced an
     unbounded sensor there mistook the clipping for a model error and walked the beam off (pairs 28 and
     56 of seed 0 did, before)."""
-    beamline = optics_twin.load(SYSTEM1)
+    beamline = committed("system1")
     task = AlignmentTask(__import__("optics_twin.backends", fromlist=["x"]).RaytraceBackend(beamline), max_steps=10)
     pairs = evaluation_pairs(task, 200, seed=0)
     edge = [28, 56]
@@ -137,7 +134,7 @@ def test_targets_on_the_sensors_edge_are_reached_without_losing_the_beam():
 
 
 def test_the_trust_region_halves_after_a_bad_move_and_grows_back_after_good_ones():
-    beamline = optics_twin.load(SYSTEM1)
+    beamline = committed("system1")
     task = AlignmentTask(__import__("optics_twin.backends", fromlist=["x"]).RaytraceBackend(beamline), max_steps=10)
     dofs, states, targets = evaluation_pairs(task, 2, seed=5)
     aligner = ModelAligner(beamline)

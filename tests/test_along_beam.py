@@ -7,7 +7,7 @@ import torch
 from optics_twin.beamline import load
 from optics_twin.schema import BeamlineError
 from rl.checkpoints import load_agent
-from tests.conftest import REPO
+from tests.conftest import REPO, committed
 
 # a periscope worked by hand (docs/beamline-yaml.md's worked example): the beam leaves the origin
 # along +z; m1 at z = 100 (normal Rx(-45) z) turns it to -y; m2, 50 mm further, turns it back to +z;
@@ -55,7 +55,7 @@ def test_set_along_moves_an_element_along_the_beam_arriving_at_it(tmp_path):
     np.testing.assert_allclose(offsets[1, :3], [0, -5, 0], atol=1e-12)  # the beam arrives at m2 along -y
     np.testing.assert_allclose(offsets[2, :3], [0, 0, -2], atol=1e-12)
     # a focus scan on system1 (a converging beam): the spot grows on both sides of best focus
-    system1 = load(REPO / "beamlines" / "system1.yaml")
+    system1 = committed("system1")
     sizes = []
     for along in (-20.0, 0.0, 20.0):
         spot = system1.spot(offsets=system1.offsets_from_settings({"detector.along": along}))
@@ -78,7 +78,7 @@ def test_a_chief_ray_lost_before_the_element_is_a_named_error(tmp_path):
 
 def test_existing_files_keep_their_physics_hash():
     _, saved = load_agent(REPO / "checkpoints" / "agents" / "system1_paper_recipe_attention.pt")
-    assert load(REPO / "beamlines" / "system1.yaml").matches(saved["beamline_sha256"])
+    assert committed("system1").matches(saved["beamline_sha256"])
 
 
 def test_the_beam_directions_stop_where_the_chief_ray_is_lost(tmp_path):

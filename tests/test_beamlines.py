@@ -4,10 +4,9 @@ reference data's, and (when data/reference is present) the centre's sensitivitie
 import numpy as np
 import pytest
 
-import optics_twin
 from benchmarks.compare_reference import linear_slopes
 from optics_twin.reference import load_dataset
-from tests.conftest import REPO
+from tests.conftest import committed
 
 SYSTEMS = {
     # name: (convention, 95th percentile of |cx|, |cy| (mm), mean semi-axes a, b (mm)), from the reference
@@ -17,7 +16,7 @@ SYSTEMS = {
 
 
 def load(name):
-    return optics_twin.load(REPO / "beamlines" / f"{name}.yaml")
+    return committed(name)
 
 
 def random_states(beamline, n=1500, seed=0):

@@ -9,9 +9,8 @@ from rl.baselines import METHODS, BaselineSettings, coverage_and_avg_k, run_meth
 from rl.benchmark import ALIGNERS, markdown_table, read_paper_figures, summarise
 from rl.benchmark import main as benchmark_main
 from rl.env import AlignmentTask
-from tests.conftest import REPO
+from tests.conftest import REPO, SYSTEM1
 
-SYSTEM1 = REPO / "beamlines" / "system1.yaml"
 SMALL = BaselineSettings(de_population=12, ga_population=12, pso_population=12, bo_random_points=300, cma_population=12)
 
 

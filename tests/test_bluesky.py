@@ -8,14 +8,12 @@ import numpy as np
 import pytest
 from bluesky import RunEngine
 
-import optics_twin
 from optics_twin.camera import CameraModel, Grid, fit_spot, render
 from optics_twin.devices import SimulatedBeamline
 from rl.env import AlignmentTask
 from rl.plans import align
-from tests.conftest import REPO
+from tests.conftest import REPO, SYSTEM1, committed
 
-SYSTEM1 = REPO / "beamlines" / "system1.yaml"
 AGENT = REPO / "checkpoints" / "agents" / "system1_paper_recipe_attention.pt"
 
 
@@ -56,7 +54,7 @@ def test_no_light_is_no_beam_and_an_edge_spot_is_flagged():
 
 
 def test_camera_image_agrees_with_the_ray_hit_state_at_the_default_noise():
-    beamline = optics_twin.load(SYSTEM1)
+    beamline = committed("system1")
     grid = Grid(beamline.detector.width, beamline.detector.height, *beamline.spec.detector.pixels)
     dofs = np.random.default_rng(2).uniform(*beamline.dof_bounds, (12, 12)) * 0.5
     rng = np.random.default_rng(3)
@@ -171,7 +169,7 @@ def test_the_plan_reproduces_rl_evaluate_episode_for_episode():
     from rl.checkpoints import load_agent
     from rl.evaluate import evaluation_pairs, run_episodes
 
-    beamline = optics_twin.load(SYSTEM1)
+    beamline = committed("system1")
     agent, saved = load_agent(AGENT)
     task = AlignmentTask(__import__("optics_twin.backends", fromlist=["x"]).RaytraceBackend(beamline), max_steps=10)
     pairs = evaluation_pairs(task, 12, seed=5)
@@ -190,7 +188,7 @@ def test_the_plan_reproduces_rl_evaluate_episode_for_episode():
 def test_a_noisy_camera_still_finds_the_spot():
     """At 3x the default noise the 4-sigma noise spikes scattered over the megapixel sensor must not be
     taken for spot (they dragged the first moments off until the fit declared 'no beam')."""
-    beamline = optics_twin.load(SYSTEM1)
+    beamline = committed("system1")
     grid = Grid(beamline.detector.width, beamline.detector.height, *beamline.spec.detector.pixels)
     spot = beamline.spot()
     arrived = spot.result.arrived[0].numpy()

@@ -14,10 +14,7 @@ from optics_twin.calibrate.__main__ import main as calibrate_main
 from optics_twin.calibrate.model import CalibrationModel, jacobian
 from optics_twin.reference import Dataset
 from optics_twin.schema import BeamlineError, parse_beamline
-from tests.conftest import REPO, make_beamline
-
-SYSTEM1 = REPO / "beamlines" / "system1.yaml"
-SYSTEM2 = REPO / "beamlines" / "system2.yaml"
+from tests.conftest import KB, REPO, SYSTEM1, SYSTEM2, committed, make_beamline
 
 
 def raw_of(path):
@@ -81,7 +78,7 @@ def test_bad_motion_or_readout_is_named(change, field):
 
 
 def test_model_at_zero_is_the_tracer_and_its_jacobian_is_the_finite_difference():
-    beamline = optics_twin.load(SYSTEM2)
+    beamline = committed("system2")
     model = CalibrationModel(beamline, n_rays=128)
     dofs = torch.as_tensor(np.random.default_rng(1).uniform(*beamline.dof_bounds, (6, 30)))
     states, valid = model.states(model.zeros(), dofs)
@@ -264,11 +261,8 @@ def test_bad_calibration_input_exits_2_with_a_message(tmp_path, capsys, problem,
 
 
 def test_auto_convention_reads_system2_as_absolute(reference_dir):
-    data = read_dataset(reference_dir / "system2_zemax.npz", optics_twin.load(SYSTEM2))
+    data = read_dataset(reference_dir / "system2_zemax.npz", committed("system2"))
     assert data.convention == "absolute" and np.abs(np.median(data.dofs, 0)).max() < 0.5
-
-
-KB = REPO / "beamlines" / "kb_synchrotron.yaml"
 
 
 def test_calibration_recovers_a_kb_misalignment_and_bender_errors_from_50_measurements():

@@ -4,16 +4,13 @@ import numpy as np
 import pytest
 import torch
 
-import optics_twin
 from optics_twin.camera_view import UNBOUNDED_MM, CameraView
-from tests.conftest import REPO
-
-SYSTEM1 = REPO / "beamlines" / "system1.yaml"
+from tests.conftest import committed
 
 
 @pytest.fixture(scope="module")
 def walk():
-    real = optics_twin.load(SYSTEM1)
+    real = committed("system1")
     tilt = np.zeros((40, 12))
     tilt[:, real.dof_names.index("m1.tilt_x")] = np.linspace(0.0, 0.6, 40)  # deg: the spot walks off the sensor
     return real, tilt

@@ -8,10 +8,7 @@ import sys
 import pytest
 
 from optics_twin.trace import main
-from tests.conftest import REPO
-
-SYSTEM1 = str(REPO / "beamlines" / "system1.yaml")
-SYSTEM2 = str(REPO / "beamlines" / "system2.yaml")
+from tests.conftest import SYSTEM1, SYSTEM2
 
 
 def run_json(capsys, *args):
@@ -20,14 +17,14 @@ def run_json(capsys, *args):
 
 
 def test_table_output_for_system1():
-    proc = subprocess.run([sys.executable, "-m", "optics_twin.trace", SYSTEM1], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "optics_twin.trace", str(SYSTEM1)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     for word in ("cx", "cy", "rays arrived", "1024 / 1024", "mm"):
         assert word in proc.stdout
 
 
 def test_json_has_the_documented_keys(capsys):
-    report = run_json(capsys, SYSTEM2, "--set", "m1.tilt_x=0.05", "--rays", "4096")
+    report = run_json(capsys, str(SYSTEM2), "--set", "m1.tilt_x=0.05", "--rays", "4096")
     assert set(report) >= {"state", "ellipse", "rays", "lost", "beam_lost"}
     assert len(report["state"]) == 4 and report["beam_lost"] is False
     assert set(report["ellipse"]) == {"major", "minor", "angle_deg"}
@@ -36,14 +33,14 @@ def test_json_has_the_documented_keys(capsys):
 
 
 def test_set_moves_the_spot_by_two_theta_l(capsys):
-    nominal = run_json(capsys, SYSTEM1)["state"]
-    moved = run_json(capsys, SYSTEM1, "--set", "m2.tilt_y=0.1")["state"]
+    nominal = run_json(capsys, str(SYSTEM1))["state"]
+    moved = run_json(capsys, str(SYSTEM1), "--set", "m2.tilt_y=0.1")["state"]
     # m2 is the last mirror, 67.5 mm before the sensor: an in-plane tilt moves the spot by ~2 theta L
     assert abs(moved[0] - nominal[0]) == pytest.approx(67.5 * 2 * 0.1 * 3.14159265 / 180, rel=0.05)
 
 
 def test_lost_beam_is_reported_not_crashed(capsys):
-    report = run_json(capsys, SYSTEM1, "--set", "m1.tilt_x=2")
+    report = run_json(capsys, str(SYSTEM1), "--set", "m1.tilt_x=2")
     assert report["beam_lost"] is True and report["state"] is None
     assert report["lost"]["detector"] + report["lost"]["m2"] > 0
 
@@ -58,13 +55,13 @@ def test_lost_beam_is_reported_not_crashed(capsys):
     ],
 )
 def test_bad_options_exit_2(capsys, args, text):
-    assert main([SYSTEM1, *args]) == 2
+    assert main([str(SYSTEM1), *args]) == 2
     assert text in capsys.readouterr().err
 
 
 def test_an_option_out_of_its_range_is_named_in_one_line(capsys):
     with pytest.raises(SystemExit) as exit_info:
-        main([SYSTEM1, "--rays", "3"])
+        main([str(SYSTEM1), "--rays", "3"])
     err = capsys.readouterr().err
     assert exit_info.value.code == 2 and "--rays" in err and "must be in [16" in err and len(err.splitlines()) == 1
 

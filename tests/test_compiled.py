@@ -10,7 +10,7 @@ import torch
 
 import optics_twin
 from optics_twin.compiled import CompiledStates
-from tests.conftest import REPO
+from tests.conftest import REPO, committed
 
 pytestmark = pytest.mark.slow  # the inner loop is pytest -m "not slow"
 
@@ -35,7 +35,7 @@ def test_compiled_states_equal_the_eager_tracers(name):
 
 
 def test_gradients_are_kept_by_handing_over_to_the_eager_tracer():
-    beamline = optics_twin.load(REPO / "beamlines" / "system1.yaml")
+    beamline = committed("system1")
     fast = CompiledStates(beamline, n_rays=64)
     dofs = torch.zeros(2, len(beamline.dofs), dtype=torch.float64, requires_grad=True)
     states, valid = fast(dofs)
@@ -44,13 +44,13 @@ def test_gradients_are_kept_by_handing_over_to_the_eager_tracer():
 
 
 def test_bad_buckets_are_a_clear_error():
-    beamline = optics_twin.load(REPO / "beamlines" / "system1.yaml")
+    beamline = committed("system1")
     with pytest.raises(ValueError, match="ascending"):
         CompiledStates(beamline, buckets=(16, 4))
 
 
 def test_buckets_keep_each_call_within_64k_rays():
-    beamline = optics_twin.load(REPO / "beamlines" / "system1.yaml")
+    beamline = committed("system1")
     assert CompiledStates(beamline, n_rays=1024, buckets=(1, 4, 16, 64)).buckets == (1, 4, 16, 64)
     assert CompiledStates(beamline, n_rays=4096, buckets=(1, 4, 16, 64)).buckets == (1, 4, 16)
     assert CompiledStates(beamline, n_rays=2**17, buckets=(4,)).buckets == (1,)

@@ -8,10 +8,7 @@ from optics_twin.beamline import load
 from optics_twin.schema import BeamlineError
 from optics_twin.trace import spot_report
 from rl.checkpoints import load_agent
-from tests.conftest import REPO
-
-SYSTEM1 = REPO / "beamlines" / "system1.yaml"
-SYSTEM2 = REPO / "beamlines" / "system2.yaml"
+from tests.conftest import REPO, SYSTEM1, SYSTEM2, committed
 
 
 def with_facing(tmp_path, source, facing):
@@ -47,7 +44,7 @@ def test_a_beam_off_the_sensor_area_is_still_missed_not_from_behind(tmp_path):
 
 
 def test_unset_facing_keeps_the_physics_hash_of_existing_agents_and_a_set_one_changes_it(tmp_path):
-    nominal = load(SYSTEM1)
+    nominal = committed("system1")
     _, saved = load_agent(REPO / "checkpoints" / "agents" / "system1_paper_recipe_attention.pt")
     assert nominal.matches(saved["beamline_sha256"])
     facing = with_facing(tmp_path, SYSTEM1, "+z")

@@ -11,29 +11,27 @@ from gymnasium.utils.env_checker import check_env
 
 import optics_twin  # registers the environment id
 from rl.env import BeamlineAlign, BeamlineAlignVector, wmae
-from tests.conftest import REPO
-
-SYSTEM1 = str(REPO / "beamlines" / "system1.yaml")
+from tests.conftest import REPO, SYSTEM1, committed
 
 
 @pytest.fixture(scope="module")
 def env():
-    return BeamlineAlign(beamline=SYSTEM1)
+    return BeamlineAlign(beamline=str(SYSTEM1))
 
 
 def test_gymnasium_and_sb3_checkers_pass_without_warnings():
     sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        check_env(gym.make("optics_twin/BeamlineAlign-v0", beamline=SYSTEM1).unwrapped)
-        sb3_checker.check_env(BeamlineAlign(beamline=SYSTEM1), warn=True)
+        check_env(gym.make("optics_twin/BeamlineAlign-v0", beamline=str(SYSTEM1)).unwrapped)
+        sb3_checker.check_env(BeamlineAlign(beamline=str(SYSTEM1)), warn=True)
 
 
 def test_registered_id_makes_the_env():
-    made = gym.make("optics_twin/BeamlineAlign-v0", beamline=SYSTEM1, backend="raytrace")
+    made = gym.make("optics_twin/BeamlineAlign-v0", beamline=str(SYSTEM1), backend="raytrace")
     assert isinstance(made.unwrapped, BeamlineAlign)
     with pytest.raises(RuntimeError, match="reset"):  # no OrderEnforcing wrapper: the env checks itself
-        gym.make("optics_twin/BeamlineAlign-v0", beamline=SYSTEM1).step(np.zeros(12, np.float32))
+        gym.make("optics_twin/BeamlineAlign-v0", beamline=str(SYSTEM1)).step(np.zeros(12, np.float32))
 
 
 @pytest.mark.slow
@@ -46,7 +44,7 @@ def test_gym_make_without_an_import_passes_sb3s_check_env():
     code = (
         "import warnings, gymnasium as gym\n"
         "from stable_baselines3.common.env_checker import check_env\n"
-        f"env = gym.make('optics_twin:optics_twin/BeamlineAlign-v0', beamline={SYSTEM1!r})\n"
+        f"env = gym.make('optics_twin:optics_twin/BeamlineAlign-v0', beamline={str(SYSTEM1)!r})\n"
         "warnings.simplefilter('error')\n"
         "check_env(env, warn=True)\n"
         "print(type(env).__name__)\n"
@@ -105,7 +103,7 @@ def test_reaching_the_threshold_terminates_with_success(env):
 
 
 def test_truncation_at_max_steps():
-    env = BeamlineAlign(beamline=SYSTEM1, max_steps=3)
+    env = BeamlineAlign(beamline=str(SYSTEM1), max_steps=3)
     low, _ = env.beamline.dof_bounds
     env.reset(seed=0, options={"initial_dofs": np.zeros(12), "target_dofs": 0.5 * low})
     flags = [env.step(np.zeros(12, np.float32))[2:4] for _ in range(3)]
@@ -160,7 +158,7 @@ class CountingBackend:
 
 
 def test_batched_vector_env_steps_all_envs_in_one_backend_call():
-    vec = gym.make_vec("optics_twin/BeamlineAlign-v0", num_envs=8, beamline=SYSTEM1)
+    vec = gym.make_vec("optics_twin/BeamlineAlign-v0", num_envs=8, beamline=str(SYSTEM1))
     assert isinstance(vec, BeamlineAlignVector)
     counting = CountingBackend(vec.task.backend)
     vec.task.backend = counting
@@ -172,7 +170,7 @@ def test_batched_vector_env_steps_all_envs_in_one_backend_call():
 
 
 def test_vector_env_autoresets_on_the_next_step():
-    vec = BeamlineAlignVector(num_envs=2, beamline=SYSTEM1, max_steps=2)
+    vec = BeamlineAlignVector(num_envs=2, beamline=str(SYSTEM1), max_steps=2)
     vec.reset(seed=1)
     zero = np.zeros((2, 12), np.float32)
     vec.step(zero)
@@ -186,7 +184,9 @@ def test_vector_env_autoresets_on_the_next_step():
 def test_sync_and_async_vectorisation_work(mode):
     # async workers are spawned: forking a process whose torch thread pool is running can deadlock
     kwargs = {"vector_kwargs": {"context": "spawn"}} if mode == "async" else {}
-    vec = gym.make_vec("optics_twin/BeamlineAlign-v0", num_envs=2, vectorization_mode=mode, beamline=SYSTEM1, **kwargs)
+    vec = gym.make_vec(
+        "optics_twin/BeamlineAlign-v0", num_envs=2, vectorization_mode=mode, beamline=str(SYSTEM1), **kwargs
+    )
     obs, _ = vec.reset(seed=0)
     obs, rewards, *_ = vec.step(vec.action_space.sample())
     assert obs["desired_goal"].shape == (2, 4) and np.isfinite(rewards).all()
@@ -194,7 +194,7 @@ def test_sync_and_async_vectorisation_work(mode):
 
 
 def test_a_wider_camera_sees_the_spot_the_sensor_loses_and_nothing_else_changes():
-    real = optics_twin.load(SYSTEM1)
+    real = committed("system1")
     wide = real.with_wider_camera(3.0)
     assert (wide.detector.width, wide.detector.height) == (3 * real.detector.width, 3 * real.detector.height)
     tilt = np.zeros((3, 12))
@@ -213,7 +213,7 @@ def test_a_wider_camera_sees_the_spot_the_sensor_loses_and_nothing_else_changes(
 
 
 def test_a_start_window_keeps_starts_and_targets_on_the_sensor():
-    real = optics_twin.load(SYSTEM1)
+    real = committed("system1")
     half = np.array([real.detector.width, real.detector.height]) / 2
     wide = BeamlineAlignVector(num_envs=64, beamline=real.with_wider_camera(3.0))
     obs, _ = wide.reset(seed=0)
@@ -223,14 +223,14 @@ def test_a_start_window_keeps_starts_and_targets_on_the_sensor():
     for goal in ("achieved_goal", "desired_goal"):
         assert (np.abs(obs[goal][:, :2]) <= half + 1e-6).all()
     with pytest.raises(ValueError, match="start_window"):
-        BeamlineAlignVector(num_envs=2, beamline=SYSTEM1, start_window=(0.0, 1.0))
+        BeamlineAlignVector(num_envs=2, beamline=str(SYSTEM1), start_window=(0.0, 1.0))
 
 
 def test_past_the_edge_reads_as_the_real_camera_on_its_sensor_and_as_the_wider_one_beyond():
     from optics_twin.backends import PastTheEdgeBackend, RaytraceBackend
     from optics_twin.camera_view import CameraView
 
-    real = optics_twin.load(SYSTEM1)
+    real = committed("system1")
     near, far = RaytraceBackend(real), RaytraceBackend(real.with_wider_camera(3.0))
     merged = PastTheEdgeBackend(CameraView(far, (real.detector.width, real.detector.height)))
     tilt = np.zeros((60, 12))
@@ -251,7 +251,7 @@ def test_past_the_edge_on_randomised_machines_reads_each_machine_as_two_cameras_
     from optics_twin.camera_view import CameraView
     from optics_twin.randomize import RandomizationSpec, RandomizedBackend
 
-    real = optics_twin.load(SYSTEM1)
+    real = committed("system1")
     spec = RandomizationSpec.read(REPO / "beamlines" / "randomization.yaml")
     assert spec.noise.any()  # the readout noise is drawn once per reading, for both cameras
     near = RandomizedBackend(real, spec, seed=3)

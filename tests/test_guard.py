@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 import torch
 
-import optics_twin
 from optics_twin.backends import RaytraceBackend
 from optics_twin.beamline import Beamline
 from optics_twin.camera_view import CameraView
@@ -13,9 +12,7 @@ from optics_twin.schema import ReadoutSpec
 from rl.aligners import run_aligner
 from rl.aligners.guard import SensorGuard
 from rl.env import AlignmentTask
-from tests.conftest import REPO
-
-SYSTEM1 = REPO / "beamlines" / "system1.yaml"
+from tests.conftest import REPO, committed
 
 
 class Push:
@@ -45,7 +42,7 @@ def shifted_machine(model: Beamline, dx: float) -> Beamline:
 
 @pytest.fixture(scope="module")
 def outward_runs():
-    model = optics_twin.load(SYSTEM1)
+    model = committed("system1")
     machine = AlignmentTask(RaytraceBackend(shifted_machine(model, 0.3)), max_steps=6)
     push = np.zeros(12)
     push[model.dof_names.index("m1.tilt_y")], push[model.dof_names.index("m2.tilt_y")] = 1.0, -1.0  # +2.7 mm in cx
@@ -74,7 +71,7 @@ def test_on_a_camera_that_cuts_the_spot_at_its_edge_the_guard_still_stops_in_tim
     """The twin's own camera reads a spot on its edge with clipped moments (the centre it reports lies
     inside the sensor while the spot's does not): a correction taken from that reading against the
     unbounded model would pull every prediction back inside, and the beam would walk off."""
-    model = optics_twin.load(SYSTEM1)
+    model = committed("system1")
     n = model.dof_names.index
     camera = AlignmentTask(RaytraceBackend(model), max_steps=30)
     push, dofs = np.zeros(12), np.zeros((1, 12))
@@ -96,7 +93,7 @@ def test_a_policy_held_at_the_edge_is_stuck_there_and_a_model_fallback_aligns_it
     anywhere. With a fallback the held rows take the model-based aligner's move, vetted alike."""
     from rl.aligners.model_based import ModelAligner
 
-    model = optics_twin.load(SYSTEM1)
+    model = committed("system1")
     n = model.dof_names.index
     camera = AlignmentTask(RaytraceBackend(model), max_steps=12)
     push, dofs = np.zeros(12), np.zeros((1, 12))
@@ -117,7 +114,7 @@ def test_a_policy_held_at_the_edge_is_stuck_there_and_a_model_fallback_aligns_it
 
 
 def test_a_spot_beyond_the_limit_may_move_inwards():
-    model = optics_twin.load(SYSTEM1)
+    model = committed("system1")
     n = model.dof_names.index
     task = AlignmentTask(RaytraceBackend(model), max_steps=3)
     dofs = np.zeros((1, 12))
@@ -134,7 +131,7 @@ def test_a_spot_beyond_the_limit_may_move_inwards():
 
 
 def test_moves_well_inside_the_sensor_pass_unchanged():
-    model = optics_twin.load(SYSTEM1)
+    model = committed("system1")
     task = AlignmentTask(RaytraceBackend(model), max_steps=3)
     small = np.full(12, 0.05)
     guard = SensorGuard(Push(small), model)
@@ -148,7 +145,7 @@ def test_moves_well_inside_the_sensor_pass_unchanged():
 @pytest.mark.parametrize("margin, halvings", [(-0.1, 3), (float("nan"), 3), (0.02, -1), (0.02, 1.5)])
 def test_bad_guard_settings_are_refused(margin, halvings):
     with pytest.raises(ValueError, match="margin|halvings"):
-        SensorGuard(Push(np.zeros(12)), optics_twin.load(SYSTEM1), margin=margin, halvings=halvings)
+        SensorGuard(Push(np.zeros(12)), committed("system1"), margin=margin, halvings=halvings)
 
 
 def test_align_cli_guards_an_agent(capsys, monkeypatch):

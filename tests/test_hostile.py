@@ -20,9 +20,8 @@ import optics_twin
 from optics_twin.checkpoint_io import read_checkpoint, save_checkpoint
 from optics_twin.schema import BeamlineError
 from rl.env import BeamlineAlign
-from tests.conftest import REPO, tiny_train_config
+from tests.conftest import REPO, SYSTEM1, committed, tiny_train_config
 
-SYSTEM1 = str(REPO / "beamlines" / "system1.yaml")
 AGENT = REPO / "checkpoints" / "agents" / "system1_paper_recipe_attention.pt"
 SURROGATE = REPO / "checkpoints" / "surrogates" / "system1_zemax.pt"
 
@@ -115,12 +114,12 @@ def test_the_legacy_loader_is_explicit_and_only_for_old_formats(tmp_path):
 
 # --- CLI options ----------------------------------------------------------------------------------
 CLI_CASES = [
-    ("optics_twin.trace", [SYSTEM1, "--seed", "-1"], "--seed"),
-    ("optics_twin.trace", [SYSTEM1, "--device", "foo"], "--device"),
-    ("optics_twin.trace", [SYSTEM1, "--device", "cuda"], "CUDA"),
-    ("optics_twin.trace", [SYSTEM1, "--rays", "99999999999"], "--rays"),
-    ("optics_twin.trace", [SYSTEM1, "--max-rays", "-5"], "--max-rays"),
-    ("viz.layout", [SYSTEM1, "--png", SYSTEM1 + "/x.png"], "cannot be created"),
+    ("optics_twin.trace", [str(SYSTEM1), "--seed", "-1"], "--seed"),
+    ("optics_twin.trace", [str(SYSTEM1), "--device", "foo"], "--device"),
+    ("optics_twin.trace", [str(SYSTEM1), "--device", "cuda"], "CUDA"),
+    ("optics_twin.trace", [str(SYSTEM1), "--rays", "99999999999"], "--rays"),
+    ("optics_twin.trace", [str(SYSTEM1), "--max-rays", "-5"], "--max-rays"),
+    ("viz.layout", [str(SYSTEM1), "--png", str(SYSTEM1) + "/x.png"], "cannot be created"),
     ("rl.train", ["--eval-every", "0"], "--eval-every"),
     ("rl.train", ["--num-envs", "0"], "--num-envs"),
     ("rl.train", ["--hidden", "0"], "--hidden"),
@@ -129,12 +128,12 @@ CLI_CASES = [
     ("rl.train", ["--total-steps", "-5"], "--total-steps"),
     ("rl.train", ["--epsilon", "inf"], "--epsilon"),
     ("rl.evaluate", [str(AGENT), "--epsilon", "nan"], "--epsilon"),
-    ("rl.evaluate", [str(AGENT), "--out", SYSTEM1 + "/e.csv"], "cannot be created"),
+    ("rl.evaluate", [str(AGENT), "--out", str(SYSTEM1) + "/e.csv"], "cannot be created"),
     ("rl.benchmark", ["--pairs", "0"], "--pairs"),
     ("rl.benchmark", ["--max-k", "0"], "--max-k"),
-    ("optics_twin.surrogate", ["fit", SYSTEM1, "--out", "x.pt", "--epochs", "0"], "--epochs"),
-    ("optics_twin.surrogate", ["fit", SYSTEM1, "--out", "x.pt", "--holdout", "-0.5"], "--holdout"),
-    ("optics_twin.surrogate", ["fit", SYSTEM1, "--out", SYSTEM1 + "/x.pt"], "cannot be created"),
+    ("optics_twin.surrogate", ["fit", str(SYSTEM1), "--out", "x.pt", "--epochs", "0"], "--epochs"),
+    ("optics_twin.surrogate", ["fit", str(SYSTEM1), "--out", "x.pt", "--holdout", "-0.5"], "--holdout"),
+    ("optics_twin.surrogate", ["fit", str(SYSTEM1), "--out", str(SYSTEM1) + "/x.pt"], "cannot be created"),
     ("rl.align", ["--target", "1,2,0,0.1"], "--target"),
     ("rl.align", ["--guard", "--guard-margin", "-1"], "--guard-margin"),
 ]
@@ -152,7 +151,7 @@ def test_bad_options_exit_2_in_one_line(module, args, text):
 # --- API and environment: no NaN, ever --------------------------------------------------------------
 @pytest.fixture(scope="module")
 def env():
-    return BeamlineAlign(beamline=SYSTEM1, max_steps=5)
+    return BeamlineAlign(beamline=str(SYSTEM1), max_steps=5)
 
 
 API_CASES = {
@@ -163,9 +162,9 @@ API_CASES = {
     "zero-size target": lambda env: env.reset(seed=0, options={"target_state": [0, 0, 0.0, 0.1]}),
     "nan initial_dofs": lambda env: env.reset(seed=0, options={"initial_dofs": [np.nan] * 12}),
     "unknown option": lambda env: env.reset(seed=0, options={"targte_state": [0, 0, 0.1, 0.1]}),
-    "beta nan": lambda env: BeamlineAlign(beamline=SYSTEM1, beta=float("nan")),
-    "epsilon inf": lambda env: BeamlineAlign(beamline=SYSTEM1, epsilon=float("inf")),
-    "max_steps 0": lambda env: BeamlineAlign(beamline=SYSTEM1, max_steps=0),
+    "beta nan": lambda env: BeamlineAlign(beamline=str(SYSTEM1), beta=float("nan")),
+    "epsilon inf": lambda env: BeamlineAlign(beamline=str(SYSTEM1), epsilon=float("inf")),
+    "max_steps 0": lambda env: BeamlineAlign(beamline=str(SYSTEM1), max_steps=0),
     "nan dofs to state()": lambda env: env.unwrapped.beamline.state(np.full((2, 12), np.nan)),
 }
 
@@ -189,7 +188,7 @@ def test_observations_and_rewards_stay_finite_under_hostile_but_legal_actions(en
 
 
 def test_a_broken_backend_reads_as_beam_lost_not_nan():
-    env = BeamlineAlign(beamline=SYSTEM1)
+    env = BeamlineAlign(beamline=str(SYSTEM1))
     real = env.task.backend.state
 
     class NaNBackend:
@@ -208,7 +207,7 @@ def test_a_broken_backend_reads_as_beam_lost_not_nan():
 
 
 def test_empty_batch_has_an_empty_answer():
-    states, valid = optics_twin.load(SYSTEM1).state(np.zeros((0, 12)))
+    states, valid = committed("system1").state(np.zeros((0, 12)))
     assert states.shape == (0, 4) and valid.shape == (0,)
 
 
@@ -223,10 +222,10 @@ def test_a_run_folder_is_never_reused_implicitly(tmp_path, capsys):
     config = small_run(tmp_path)
     train(config)
     before = (tmp_path / "run" / "metrics.csv").read_text()
-    assert main(["--beamline", SYSTEM1, "--run-dir", str(tmp_path / "run"), "--total-steps", "320"]) == 2
+    assert main(["--beamline", str(SYSTEM1), "--run-dir", str(tmp_path / "run"), "--total-steps", "320"]) == 2
     assert "already holds a training run" in capsys.readouterr().err
     assert (tmp_path / "run" / "metrics.csv").read_text() == before  # nothing touched
-    args = ["--beamline", SYSTEM1, "--run-dir", str(tmp_path / "run"), "--total-steps", "32", "--eval-every", "16"]
+    args = ["--beamline", str(SYSTEM1), "--run-dir", str(tmp_path / "run"), "--total-steps", "32", "--eval-every", "16"]
     assert main([*args, "--overwrite", "--hidden", "16", "--learning-starts", "16", "--eval-episodes", "4"]) == 0
 
 
@@ -311,7 +310,7 @@ YAML_CASES = {
 
 @pytest.mark.parametrize("case", YAML_CASES)
 def test_bad_yaml_values_are_named(tmp_path, case):
-    raw = yaml.safe_load(open(SYSTEM1))
+    raw = yaml.safe_load(open(str(SYSTEM1)))
     change, text = YAML_CASES[case]
     change(raw)
     path = tmp_path / "b.yaml"
@@ -322,7 +321,7 @@ def test_bad_yaml_values_are_named(tmp_path, case):
 
 def test_duplicate_keys_deep_nesting_and_special_files_are_refused(tmp_path):
     dup = tmp_path / "dup.yaml"
-    dup.write_text(open(SYSTEM1).read().replace("rays: 1024", "rays: 1024\nrays: 2048"))
+    dup.write_text(open(str(SYSTEM1)).read().replace("rays: 1024", "rays: 1024\nrays: 2048"))
     with pytest.raises(BeamlineError, match="duplicate key 'rays'"):
         optics_twin.load(dup)
     deep = tmp_path / "deep.yaml"

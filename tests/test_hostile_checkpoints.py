@@ -8,10 +8,9 @@ import pytest
 import torch
 
 from optics_twin.checkpoint_io import DIGEST_KEY, content_digest
-from tests.conftest import REPO, each_says_in_one_line
+from tests.conftest import REPO, SYSTEM1, each_says_in_one_line
 
 AGENT = REPO / "checkpoints" / "agents" / "system1_agent.pt"
-SYSTEM1 = str(REPO / "beamlines" / "system1.yaml")
 
 
 def nested(depth):
@@ -113,8 +112,8 @@ def commands(checkpoint, tmp_path):
     return {
         "rl.evaluate": lambda: evaluate([checkpoint, "--episodes", "1", "--out", str(tmp_path / "e.csv")]),
         "rl.checkpoints export": lambda: checkpoints(["export", checkpoint, str(tmp_path / "out.pt")]),
-        "rl.align": lambda: align(["--beamline", SYSTEM1, "--method", "agent", "--agent", checkpoint]),
-        "rl.bluesky_demo": lambda: bluesky_demo([SYSTEM1, "--agent", checkpoint, "--camera", "exact", "--quiet"]),
+        "rl.align": lambda: align(["--beamline", str(SYSTEM1), "--method", "agent", "--agent", checkpoint]),
+        "rl.bluesky_demo": lambda: bluesky_demo([str(SYSTEM1), "--agent", checkpoint, "--camera", "exact", "--quiet"]),
     }
 
 
@@ -164,6 +163,8 @@ def test_a_well_formed_surrogate_with_a_wrong_field_is_one_line(what, edit, says
     torch.save(saved, checkpoint)
     runs = {
         "surrogate report": lambda: surrogate(["report", str(checkpoint)]),
-        "rl.align": lambda: align(["--beamline", SYSTEM1, "--backend", "surrogate", "--surrogate", str(checkpoint)]),
+        "rl.align": lambda: align(
+            ["--beamline", str(SYSTEM1), "--backend", "surrogate", "--surrogate", str(checkpoint)]
+        ),
     }
     each_says_in_one_line(runs, what, says, checkpoint, capsys)

@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 import yaml
 
-from tests.conftest import REPO, each_says_in_one_line
+from tests.conftest import REPO, SYSTEM1, each_says_in_one_line
 
-SYSTEM1 = str(REPO / "beamlines" / "system1.yaml")
 CALIBRATED = str(REPO / "beamlines" / "system1_calibrated.yaml")
 SPEC = REPO / "beamlines" / "randomization.yaml"
 
@@ -51,9 +50,9 @@ def dataset_commands(path, tmp_path):
 
     return {
         "calibrate report": lambda: run(calibrate, ["report", CALIBRATED, "--data", str(path)]),
-        "calibrate": lambda: run(calibrate, [SYSTEM1, "--data", str(path), "--out", str(tmp_path / "c.yaml")]),
+        "calibrate": lambda: run(calibrate, [str(SYSTEM1), "--data", str(path), "--out", str(tmp_path / "c.yaml")]),
         "surrogate fit": lambda: run(
-            surrogate, ["fit", SYSTEM1, "--data", str(path), "--out", str(tmp_path / "s.pt"), "--epochs", "1"]
+            surrogate, ["fit", str(SYSTEM1), "--data", str(path), "--out", str(tmp_path / "s.pt"), "--epochs", "1"]
         ),
     }
 
@@ -85,11 +84,30 @@ def spec_commands(path, tmp_path):
     return {
         "rl.benchmark --perturb": lambda: run(
             benchmark,
-            ["--beamline", SYSTEM1, "--perturb", str(path), "--methods", "NM", "--quick", "--out", str(tmp_path / "b")],
+            [
+                "--beamline",
+                str(SYSTEM1),
+                "--perturb",
+                str(path),
+                "--methods",
+                "NM",
+                "--quick",
+                "--out",
+                str(tmp_path / "b"),
+            ],
         ),
         "rl.train --randomize": lambda: run(
             train,
-            ["--beamline", SYSTEM1, "--randomize", str(path), "--total-steps", "32", "--run-dir", str(tmp_path / "r")],
+            [
+                "--beamline",
+                str(SYSTEM1),
+                "--randomize",
+                str(path),
+                "--total-steps",
+                "32",
+                "--run-dir",
+                str(tmp_path / "r"),
+            ],
         ),
     }
 

@@ -11,7 +11,7 @@ from optics_twin.errors import DataError, OpticsTwinError
 from optics_twin.npz import load_arrays
 from optics_twin.randomize import RandomizationSpec
 from optics_twin.reference import load_dataset
-from tests.conftest import REPO, tiny_train_config
+from tests.conftest import REPO, committed, tiny_train_config
 
 LAUGHS = (
     "a: &a ["
@@ -58,7 +58,7 @@ def test_an_npz_that_claims_terabytes_is_refused_from_its_header(tmp_path):
     with pytest.raises(DataError, match="claim"):
         load_arrays(path, ("params", "state"))
     with pytest.raises(OpticsTwinError, match="claim"):
-        load_dataset(path, optics_twin.load(REPO / "beamlines" / "system1.yaml"))
+        load_dataset(path, committed("system1"))
     _npz_claiming(path, (4, 4), dtype="|O")
     with pytest.raises(DataError, match="plain numbers"):
         load_arrays(path, ("params", "state"))
@@ -70,7 +70,7 @@ def test_a_dataset_with_nan_is_refused(tmp_path):
     params[3, 2] = np.nan
     np.savez(path, params=params, state=state)
     with pytest.raises(OpticsTwinError, match="NaN"):
-        load_dataset(path, optics_twin.load(REPO / "beamlines" / "system1.yaml"))
+        load_dataset(path, committed("system1"))
 
 
 @pytest.mark.slow
@@ -247,7 +247,7 @@ def test_a_run_folder_is_locked_while_a_trainer_uses_it(tmp_path, capsys):
 def test_sensitivity_traces_with_the_rays_and_seed_it_is_given():
     from optics_twin.trace import sensitivity
 
-    beamline = optics_twin.load(REPO / "beamlines" / "system1.yaml")
+    beamline = committed("system1")
     full, few = sensitivity(beamline, {}), sensitivity(beamline, {}, n_rays=64, seed=3)
     assert few == sensitivity(beamline, {}, n_rays=64, seed=3)  # same seed, same numbers
     assert few["m1.tilt_y"]["a"] != full["m1.tilt_y"]["a"]  # the sizes depend on the rays
@@ -283,9 +283,7 @@ def test_a_hand_edited_calibration_block_is_one_line(edit, says, tmp_path, capsy
 
     raw = yaml.safe_load((REPO / "beamlines" / "system1_calibrated.yaml").read_text())
     if edit == "motor_zero":
-        raw["calibration"]["motor_zero"] = {
-            d: "zero" for d in optics_twin.load(REPO / "beamlines" / "system1.yaml").dof_names
-        }
+        raw["calibration"]["motor_zero"] = {d: "zero" for d in committed("system1").dof_names}
     else:
         raw["calibration"]["split"]["holdout"] = "ten percent"
     path = tmp_path / "edited.yaml"

@@ -24,9 +24,8 @@ from optics_twin.errors import UsageError
 from rl.aligners import make_aligner
 from rl.hardware import AutoExposure, Axis, FieldSpot, ImageSpot, axes_for
 from rl.plans import align
-from tests.conftest import REPO
+from tests.conftest import REPO, SYSTEM1, committed
 
-SYSTEM1 = REPO / "beamlines" / "system1.yaml"
 SYSTEM2_CALIBRATED = REPO / "beamlines" / "system2_calibrated.yaml"
 
 
@@ -116,7 +115,7 @@ def test_the_plan_aligns_plain_ophyd_devices_in_urad_and_um_with_absolute_zeros(
 
 
 def test_axis_units_zeros_and_signs():
-    beamline = optics_twin.load(SYSTEM1)
+    beamline = committed("system1")
     tilt, shift = beamline.dofs[3], beamline.dofs[0]
     assert tilt.unit == "deg" and shift.unit == "mm"
     axis = Axis(None, "mrad", zero=5.0, sign=-1)
@@ -167,7 +166,7 @@ def test_the_spot_from_an_image_signal_is_the_cameras_own_fit():
 
 
 def test_summarize_plan_shows_the_moves_of_a_dry_run():
-    beamline = optics_twin.load(SYSTEM1)
+    beamline = committed("system1")
     sim = SimulatedBeamline(beamline)
     printed = io.StringIO()
     with contextlib.redirect_stdout(printed):

@@ -5,18 +5,17 @@ its own machine."""
 import numpy as np
 import pytest
 
-import optics_twin
 from optics_twin.randomize import SPEC_FIELDS, RandomizationSpec, RandomizedBackend, RandomizedBeamline, spot_spread
 from optics_twin.schema import BeamlineError
 from rl.env import BeamlineAlignVector
-from tests.conftest import REPO
+from tests.conftest import REPO, committed
 
 SPEC = REPO / "beamlines" / "randomization.yaml"
 
 
 @pytest.mark.parametrize("system", ["system1", "system2"])
 def test_every_randomised_number_moves_the_spot(system):
-    beamline = optics_twin.load(REPO / "beamlines" / f"{system}.yaml")
+    beamline = committed(system)
     randomized = RandomizedBeamline(beamline, RandomizationSpec.read(SPEC), n_rays=256)
     low, high = beamline.dof_bounds
     dofs = np.random.default_rng(0).uniform(0.3 * low, 0.3 * high, (6, len(low)))
@@ -40,7 +39,7 @@ def test_every_randomised_number_moves_the_spot(system):
 
 
 def test_draws_are_seeded_and_noise_is_per_reading():
-    beamline = optics_twin.load(REPO / "beamlines" / "system1.yaml")
+    beamline = committed("system1")
     a = RandomizedBackend(beamline, RandomizationSpec.read(SPEC), seed=3, n_rays=128)
     b = RandomizedBackend(beamline, RandomizationSpec.read(SPEC), seed=3, n_rays=128)
     a.new_episodes(np.arange(4), 4)
@@ -52,7 +51,7 @@ def test_draws_are_seeded_and_noise_is_per_reading():
 
 
 def test_each_environment_gets_its_own_machine_each_episode():
-    beamline = optics_twin.load(REPO / "beamlines" / "system1.yaml")
+    beamline = committed("system1")
     backend = RandomizedBackend(beamline, RandomizationSpec.parse({"poses": {"tilt": 0.02}}), seed=0, n_rays=128)
     envs = BeamlineAlignVector(num_envs=3, beamline=beamline, backend=backend, max_steps=2)
     envs.reset(seed=0)
@@ -64,7 +63,7 @@ def test_each_environment_gets_its_own_machine_each_episode():
 
 
 def test_a_spec_without_errors_spreads_nothing_and_small_errors_spread_in_proportion():
-    beamline = optics_twin.load(REPO / "beamlines" / "system1.yaml")
+    beamline = committed("system1")
     assert np.abs(spot_spread(beamline, RandomizationSpec.parse({}), samples=64)).max() < 1e-9
     spreads = [
         np.median(spot_spread(beamline, RandomizationSpec.parse({"poses": {"tilt": t}}), samples=64))
@@ -90,7 +89,7 @@ def test_bad_specs_are_named(raw, text):
 def test_system2s_spec_is_the_narrow_spec_at_045_of_its_widths():
     """beamlines/randomization_system2.yaml claims 0.45 of randomization_narrow.yaml's optical widths
     (readout noise unchanged): on system2's twin its draws spread the spot about 0.45 times as far."""
-    beamline = optics_twin.load(REPO / "beamlines" / "system2_calibrated_300.yaml")
+    beamline = committed("system2_calibrated_300")
     narrow = RandomizationSpec.read(REPO / "beamlines" / "randomization_narrow.yaml")
     system2 = RandomizationSpec.read(REPO / "beamlines" / "randomization_system2.yaml")
     for group, fields in SPEC_FIELDS.items():

@@ -8,9 +8,7 @@ import yaml
 
 import optics_twin
 from optics_twin.schema import BeamlineError
-from tests.conftest import REPO
-
-SYSTEM1 = REPO / "beamlines" / "system1.yaml"
+from tests.conftest import SYSTEM1
 
 
 def system1_raw():

@@ -14,9 +14,8 @@ from optics_twin.calibrate.__main__ import main as calibrate_main
 from optics_twin.calibrate.model import CalibrationModel
 from optics_twin.calibrate.size_readout import fit_size_readout, write_size_readout
 from optics_twin.schema import BeamlineError, parse_beamline
-from tests.conftest import REPO, make_beamline
+from tests.conftest import SYSTEM1, make_beamline
 
-SYSTEM1 = REPO / "beamlines" / "system1.yaml"
 TRUE_SLOPES = {"m1.tilt_y": [0.0, 0.0, 0.01, -0.05], "m2.x": [0.0, 0.0, -0.004, 0.006]}  # mm per deg, per mm
 
 

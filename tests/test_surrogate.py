@@ -4,20 +4,17 @@ beamline, handles beam-lost samples, and plugs into the same environment code as
 import numpy as np
 import pytest
 
-import optics_twin
 from optics_twin import surrogate
 from optics_twin.backends import make_backend
 from optics_twin.checkpoint_io import read_checkpoint, save_checkpoint
 from optics_twin.schema import BeamlineError
 from rl.env import BeamlineAlign
-from tests.conftest import REPO
-
-SYSTEM1 = REPO / "beamlines" / "system1.yaml"
+from tests.conftest import SYSTEM1, committed
 
 
 @pytest.fixture(scope="module")
 def fitted(tmp_path_factory):
-    beamline = optics_twin.load(SYSTEM1)
+    beamline = committed("system1")
     dofs, states, valid = surrogate.trace_samples(beamline, 3000, seed=1)
     config = surrogate.FitConfig(epochs=300, batch_size=128, lr=3e-3, seed=0)
     checkpoint = surrogate.fit(dofs, states, valid, beamline, config, {"kind": "raytrace", "samples": 3000})
@@ -52,7 +49,7 @@ def test_checkpoint_round_trip_gives_the_same_predictions(fitted, tmp_path):
     again = surrogate.Surrogate(read_checkpoint(path, surrogate.FORMAT, "surrogate"))
     dofs = checkpoint["heldout"]["dofs"][:50]
     assert np.array_equal(model.predict(dofs)[0], again.predict(dofs)[0])
-    assert model.dof_names == optics_twin.load(SYSTEM1).dof_names
+    assert model.dof_names == committed("system1").dof_names
     assert set(checkpoint) >= {"state_mean", "state_std", "dof_low", "dof_high", "beamline_sha256", "source"}
 
 

@@ -4,15 +4,12 @@ tolerance of 5 um on the centre; the text form, relative bounds and the messages
 import numpy as np
 import pytest
 
-import optics_twin
 from optics_twin.backends import RaytraceBackend
 from optics_twin.errors import UsageError
 from rl.aligners import run_aligner
 from rl.env import AlignmentTask
 from rl.tolerance import Tolerance
-from tests.conftest import REPO
-
-KB = REPO / "beamlines" / "kb_synchrotron.yaml"
+from tests.conftest import KB, committed
 
 
 def test_the_text_form_and_relative_bounds():
@@ -43,7 +40,7 @@ class Still:
 
 
 def test_a_spot_90_um_off_is_aligned_by_epsilon_and_not_by_a_tolerance():
-    beamline = optics_twin.load(KB)
+    beamline = committed("kb_synchrotron")
     state, _ = beamline.state(np.zeros((1, len(beamline.dofs))))
     target = state.copy()
     target[0, 0] += 0.09  # cx 90 um off; WMAE = 0.045 mm <= 0.05
@@ -125,7 +122,7 @@ def test_a_reachable_target_is_not_given_up():
     from rl.aligners import ModelAligner
     from rl.evaluate import evaluation_pairs
 
-    beamline = optics_twin.load(KB)
+    beamline = committed("kb_synchrotron")
     task = AlignmentTask(RaytraceBackend(beamline))
     pairs = evaluation_pairs(task, 8, seed=1)
     aligner = ModelAligner(beamline)

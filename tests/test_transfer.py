@@ -11,7 +11,7 @@ from optics_twin.beamline import load
 from optics_twin.errors import UsageError
 from optics_twin.reference import read_dataset
 from rl.transfer import REFERENCE, Paths, cell_metrics, judges_report, main, split_indices, subset
-from tests.conftest import REPO
+from tests.conftest import REPO, committed
 
 
 def test_the_split_is_reproducible_disjoint_and_complete():
@@ -66,7 +66,7 @@ def test_beam_loss_counts_only_what_an_operator_stopping_at_the_first_hit_would_
 
 
 def test_the_machine_camera_sees_no_spot_off_its_sensor():
-    beamline = load(REPO / "beamlines" / "system1.yaml")
+    beamline = committed("system1")
     plain = SurrogateBackend(beamline, REPO / "checkpoints" / "surrogates" / "system1_machine.pt")
     camera = SurrogateBackend(beamline, REPO / "checkpoints" / "surrogates" / "system1_machine.pt", sensor_limits=True)
     low, high = beamline.dof_bounds
@@ -142,7 +142,7 @@ def test_the_machine_twin_is_fitted_on_the_machine_part_only_and_judges_the_matr
     assert main(["machine-twin", "--quick"]) == 0
     assert str(target) in capsys.readouterr().out
     fitted = yaml.safe_load(target.read_text())["calibration"]
-    data = read_dataset(REPO / REFERENCE / "system1_zemax.npz", load(REPO / "beamlines" / "system1.yaml"))
+    data = read_dataset(REPO / REFERENCE / "system1_zemax.npz", committed("system1"))
     n, split = len(data.dofs), fitted["split"]
     _, machine_rows = split_indices(n, 300)
     assert fitted["data"]["sha256"] == subset(data, machine_rows, "").sha256  # the machine part's rows, no others
@@ -153,7 +153,7 @@ def test_the_machine_twin_is_fitted_on_the_machine_part_only_and_judges_the_matr
     assert judged["machine stand-in (twin)"]["rows"] == "the MLP's held-out rows"  # one seeded tenth for both judges
     assert judged["machine stand-in (twin)"]["wmae_mean"] < judged["drawing"]["wmae_mean"]
     twin = load(target)
-    assert twin.dof_names == load(REPO / "beamlines" / "system1.yaml").dof_names
+    assert twin.dof_names == committed("system1").dof_names
     out = tmp_path / "matrix"
     agent = "checkpoints/agents/system1_paper_recipe_attention.pt"
     args = ["matrix", "--quick", "--max-k", "3", "--machine", "twin", "--agents", f"a={agent}", "--out", str(out)]

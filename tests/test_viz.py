@@ -5,16 +5,13 @@ import numpy as np
 import pytest
 import rerun.chunk as rc
 
-import optics_twin
 from optics_twin.apertures import CircularAperture, RectangularAperture
 from optics_twin.surfaces import Cylinder, Paraboloid, Plane, Sphere
 from optics_twin.trace import main as trace_main
 from optics_twin.tracer import Mirror
-from tests.conftest import REPO, tiny_train_config
+from tests.conftest import KB, REPO, SYSTEM2, committed, tiny_train_config
 from viz.layout import main as layout_main
 from viz.meshes import mirror_mesh
-
-SYSTEM2 = REPO / "beamlines" / "system2.yaml"
 
 
 def read_rrd(path):
@@ -35,7 +32,7 @@ def test_trace_recording_matches_the_tracer(tmp_path):
     assert trace_main([str(SYSTEM2), *settings, "--save", str(path), "--max-rays", "300"]) == 0
     entities = read_rrd(path)
     schema = str(rc.RrdReader(str(path)).store().schema())
-    beamline = optics_twin.load(SYSTEM2)
+    beamline = committed("system2")
     for name in [m.name for m in beamline.mirrors] + ["detector"]:
         assert f"/world/beamline/{name}" in entities
     for entity in ("/world/source", "/detector/hits", "/detector/ellipse", "/detector/image", "/detector/sensor"):
@@ -87,7 +84,7 @@ def test_layout_names_do_not_overlap_mirrors_are_outlines_and_the_spot_panel_is_
 
     from viz.layout import draw
 
-    beamline = optics_twin.load(REPO / "beamlines" / f"{name}.yaml")
+    beamline = committed(name)
     fig = draw(beamline)
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
@@ -139,9 +136,6 @@ def test_episode_recording_has_steps_metrics_dofs_and_attention(tmp_path):
     assert len(bars) == 3
 
 
-KB = REPO / "beamlines" / "kb_synchrotron.yaml"
-
-
 def test_a_grazing_beamline_is_drawn_readably(tmp_path):
     """The optics at the end of 30 m of drift get a second row stretched across the beam, in which the
     beam is seen to turn at each 3 mrad mirror; the micrometre focus is drawn in um; the recording has the
@@ -151,7 +145,7 @@ def test_a_grazing_beamline_is_drawn_readably(tmp_path):
     matplotlib.use("Agg")
     from viz.layout import draw
 
-    beamline = optics_twin.load(KB)
+    beamline = committed("kb_synchrotron")
     fig = draw(beamline)
     axes = fig.get_axes()
     titles = [ax.get_title() for ax in axes]
@@ -170,4 +164,4 @@ def test_a_grazing_beamline_is_drawn_readably(tmp_path):
     paper = tmp_path / "system2.rrd"
     assert trace_main([str(SYSTEM2), "--save", str(paper)]) == 0
     assert not any(e.startswith("/optics") for e in read_rrd(paper))
-    assert not any("the optics" in ax.get_title() for ax in draw(optics_twin.load(SYSTEM2)).get_axes())
+    assert not any("the optics" in ax.get_title() for ax in draw(committed("system2")).get_axes())

@@ -18,9 +18,8 @@ import optics_twin
 from optics_twin.errors import BeamlineError
 from optics_twin.pose import rotation_matrix
 from optics_twin.schema import parse_beamline
-from tests.conftest import REPO
+from tests.conftest import KB, REPO, committed
 
-KB = REPO / "beamlines" / "kb_synchrotron.yaml"
 BLOP = REPO / "beamlines" / "kb_blop.yaml"
 
 
@@ -57,7 +56,7 @@ def single_toroid(R=400_000.0, theta_mrad=4.0, p=20_000.0, rays=4096):
 
 
 def test_grazing_orientation_deflects_the_chief_ray_by_twice_the_angle():
-    beamline = optics_twin.load(KB)
+    beamline = committed("kb_synchrotron")
     directions = beamline.beam_directions()  # arriving at slit, m1, m2, camera
     theta = 3e-3
     assert math.acos(np.clip(directions[1] @ directions[2], -1, 1)) == pytest.approx(2 * theta, rel=1e-9)
@@ -129,7 +128,7 @@ def test_a_slit_passes_the_gaussian_fraction_and_its_centre_moves_the_cut():
 
 
 def test_flux_is_the_fraction_of_launched_rays_on_the_sensor():
-    beamline = optics_twin.load(KB)
+    beamline = committed("kb_synchrotron")
     states, valid = beamline.state(np.zeros((1, len(beamline.dofs))), flux=True)
     spot = beamline.spot(np.zeros((1, len(beamline.dofs))))
     assert states.shape == (1, 5)
@@ -139,7 +138,7 @@ def test_flux_is_the_fraction_of_launched_rays_on_the_sensor():
 
 
 def test_local_motion_moves_a_mirror_along_and_about_its_own_axes():
-    beamline = optics_twin.load(KB)
+    beamline = committed("kb_synchrotron")
     names = beamline.dof_names
     k = 1  # m1
     nominal = torch.as_tensor(beamline.nominal_poses[k])
@@ -230,10 +229,10 @@ def test_the_compiled_tracer_refuses_shape_dofs():
 
 
 def test_float32_is_refused_on_grazing_optics_and_says_why():
-    beamline = optics_twin.load(KB)
+    beamline = committed("kb_synchrotron")
     with pytest.raises(BeamlineError, match="m1, m2 are grazing-incidence surfaces.*float64"):
         beamline.state(np.zeros((1, len(beamline.dofs))), dtype=torch.float32)
-    paper = optics_twin.load(REPO / "beamlines" / "system1.yaml")  # normal-incidence optics stay allowed
+    paper = committed("system1")  # normal-incidence optics stay allowed
     states, valid = paper.state(np.zeros((1, len(paper.dofs))), dtype=torch.float32)
     assert valid.all()
 
@@ -281,7 +280,7 @@ def test_the_environment_reports_the_flux_beside_the_papers_four_numbers():
     assert obs["achieved_goal"].shape == (4,)
     _, _, _, _, info = env.step(np.zeros(env.action_space.shape, np.float32))
     dofs = info["dofs"]
-    states, _ = optics_twin.load(KB).state(dofs[None], flux=True)
+    states, _ = committed("kb_synchrotron").state(dofs[None], flux=True)
     assert info["flux"] == pytest.approx(states[0, 4])
 
 
@@ -291,7 +290,7 @@ def test_an_aligners_episodes_record_the_flux_of_every_reading():
     from rl.env import AlignmentTask
     from rl.evaluate import evaluation_pairs
 
-    beamline = optics_twin.load(KB)
+    beamline = committed("kb_synchrotron")
     task = AlignmentTask(RaytraceBackend(beamline))
     pairs = evaluation_pairs(task, 3, seed=0)
     result = run_aligner(ModelAligner(beamline), task, pairs, max_steps=3, epsilon=1e-4)
