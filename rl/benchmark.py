@@ -58,9 +58,10 @@ def paper_name(row: str) -> str:
     return PAPER_NAMES.get(base, base)
 
 
-def agent_row_labels(checkpoints: list[str], environment: str) -> dict[str, str]:
+def agent_row_labels(checkpoints: list[str], environment: str, pool: bool = False) -> dict[str, str]:
     """One table row per checkpoint: the agent's kind (and what it trained on, if not this environment),
-    with the file's name added wherever two checkpoints would otherwise share a label."""
+    with the file's name added wherever two checkpoints would otherwise share a label; with ``pool``,
+    checkpoints that share one are one row instead, its training seeds (their number in brackets)."""
     labels = {}
     for checkpoint in checkpoints:
         saved = load_agent(checkpoint)[1]
@@ -72,7 +73,31 @@ def agent_row_labels(checkpoints: list[str], environment: str) -> dict[str, str]
     counts: dict[str, int] = {}
     for label in labels.values():
         counts[label] = counts.get(label, 0) + 1
+    if pool:
+        return {c: (f"{lab} ({counts[lab]} training seeds)" if counts[lab] > 1 else lab) for c, lab in labels.items()}
     return {c: (f"{lab} ({Path(c).stem})" if counts[lab] > 1 else lab) for c, lab in labels.items()}
+
+
+def curves_of(cells: list[tuple], results: list[tuple], pooled: set[str]) -> tuple[dict, dict, dict]:
+    """The table's ``{row: [(best, measurements), ...]}`` from the cells' results, and each row's seconds and
+    episodes. A row's runs are its seeds; where the cell's method or checkpoint is in ``pooled``, one run per
+    checkpoint instead, its pairs of every seed together (a row of training seeds, the ± over them)."""
+    parts: dict[str, dict] = {}
+    seconds: dict[str, float] = {}
+    episodes: dict[str, int] = {}
+    for (_, seed, name, *_), (row, best, measurements, spent) in zip(cells, results, strict=True):
+        part = name if name in pooled else seed
+        parts.setdefault(row, {}).setdefault(part, []).append((best, measurements))
+        seconds[row] = seconds.get(row, 0.0) + spent
+        episodes[row] = episodes.get(row, 0) + len(best)
+    curves: dict[str, list] = {}
+    for row, runs in parts.items():
+        curves[row] = []
+        for pieces in runs.values():
+            if any(not np.array_equal(m, pieces[0][1]) for _, m in pieces):
+                raise ValueError(f"{row}: pooled runs count their measurements differently")
+            curves[row].append((np.concatenate([b for b, _ in pieces]), pieces[0][1]))
+    return curves, seconds, episodes
 
 
 def agent_curves(checkpoint: str, task: AlignmentTask, pairs, max_k: int, environment: str):
@@ -137,13 +162,16 @@ def read_paper_figures(path: Path | None, system: str) -> dict:
     return figures
 
 
-def markdown_table(rows: list[dict], paper: dict, title: str) -> str:
-    """Methods as rows; for each epsilon and max(k) a 'coverage / avg(k)' cell, ours then the paper's."""
+def markdown_table(rows: list[dict], paper: dict, title: str, pooled: bool = False) -> str:
+    """Methods as rows; for each epsilon and max(k) a 'coverage / avg(k)' cell, ours then the paper's;
+    ``pooled``: the agent rows' runs are training seeds (``--pool-training-seeds``), said in the heading."""
     max_ks = sorted({r["max_k"] for r in rows})
     columns = [(e, k) for e in EPSILONS for k in max_ks]
     header = "| method | " + " | ".join(f"eps {e}, max(k) {k}" for e, k in columns) + " |"
     # one seed has no spread to print: "±0.000" beside the paper's 500 x 3 would read as a measured one
     what = "mean ± std over seeds" if max(int(r["seeds"]) for r in rows) > 1 else "one seed, no spread"
+    if pooled:
+        what += " (agents: over their training seeds, each on every seed's pairs; the rest: over pair seeds)"
     lines = [
         f"### {title}",
         "",
@@ -242,6 +270,12 @@ def build_parser() -> cli.Parser:
     )
     parser.add_argument("--machine-seed", type=cli.seed, default=0, help="seed of the --perturb draw and its noise")
     parser.add_argument("--agents", nargs="*", default=[], metavar="CKPT", help="agent checkpoints, one row each")
+    parser.add_argument(
+        "--pool-training-seeds",
+        action="store_true",
+        help="checkpoints of one agent kind trained on one environment make one row: each scored on the pairs of "
+        "every --seeds together, the ± over the checkpoints (their training seeds), as the paper's 3 seeds",
+    )
     choices = [*METHODS, *ALIGNERS]
     parser.add_argument("--methods", nargs="*", default=choices, choices=choices, help="baselines and aligners")
     parser.add_argument("--pairs", type=cli.positive_int, default=None, help="(initial, target) pairs per seed [500]")
@@ -372,12 +406,9 @@ def main(argv: list[str] | None = None) -> int:
             else fresh_folder(Path("runs/benchmark") / f"{beamline.name}_{label}{'_quick' if args.quick else ''}")
         )
         out.mkdir(parents=True, exist_ok=True)
-        curves: dict[str, list] = {}
-        seconds: dict[str, float] = {}
-        episodes: dict[str, int] = {}
         started = time.perf_counter()
         pairs_by_seed = {seed: evaluation_pairs(task, args.pairs, seed) for seed in args.seeds}
-        agent_labels = agent_row_labels(args.agents, label)
+        agent_labels = agent_row_labels(args.agents, label, args.pool_training_seeds)
         jobs = [(seed, name) for seed in args.seeds for name in [*args.agents, *args.methods]]
         cells = [
             (machine, seed, name, pairs_by_seed[seed], cell_pairs(name, args), settings, agent_labels.get(name, ""))
@@ -388,10 +419,8 @@ def main(argv: list[str] | None = None) -> int:
             results = map_cells(run_cell, cells, args.workers, args.address)
         else:
             results = [run_cell(*cell) for cell in tqdm(cells, desc=f"benchmark {beamline.name}", unit="run")]
-        for row, best, measurements, spent in results:
-            curves.setdefault(row, []).append((best, measurements))
-            seconds[row] = seconds.get(row, 0.0) + spent
-            episodes[row] = episodes.get(row, 0) + len(best)
+        pooled = set(args.agents) if args.pool_training_seeds else set()
+        curves, seconds, episodes = curves_of(cells, results, pooled)
         elapsed = time.perf_counter() - started
     except OpticsTwinError as error:
         return error_exit(error)
@@ -407,7 +436,7 @@ def main(argv: list[str] | None = None) -> int:
     command = "python -m rl.benchmark " + shlex.join(argv if argv is not None else sys.argv[1:])
     try:  # each file whole or not at all; a full disk is one line
         atomic_write_rows(out / "table.csv", rows)
-        atomic_write_text(out / "table.md", markdown_table(rows, paper, title))
+        atomic_write_text(out / "table.md", markdown_table(rows, paper, title, args.pool_training_seeds))
         plot_coverage(curves, out / "coverage.png", title)
         atomic_write_text(
             out / "command.txt",

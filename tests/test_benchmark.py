@@ -182,3 +182,32 @@ def test_cells_on_a_local_ray_give_the_serial_table_cell_by_cell(tmp_path):
             return [{k: v for k, v in row.items() if k != "seconds_per_episode"} for row in csv.DictReader(handle)]
 
     assert figures(tmp_path / "ray") == figures(tmp_path / "serial")
+
+
+def test_training_seeds_pool_into_one_row_with_the_spread_over_checkpoints(tmp_path):
+    """Two checkpoints of one agent kind: without pooling two rows (file names added), each seed a run; with
+    --pool-training-seeds one row whose runs are the checkpoints, each on both seeds' pairs together."""
+    import csv
+    import shutil
+
+    agent = REPO / "checkpoints" / "agents" / "system1_agent.pt"
+    copies = [str(shutil.copy(agent, tmp_path / f"seed{i}.pt")) for i in (1, 2)]
+    base = ["--beamline", str(SYSTEM1), "--methods", "GA", "--quick", "--pairs", "5", "--seeds", "0", "1"]
+
+    def table(*extra):
+        out = tmp_path / ("pooled" if extra else "apart")
+        assert benchmark_main([*base, "--agents", *copies, "--out", str(out), *extra]) == 0
+        rows = list(csv.DictReader(open(out / "table.csv")))
+        return {(r["method"], r["epsilon"], r["max_k"]): r for r in rows}, (out / "table.md").read_text()
+
+    apart, _ = table()
+    pooled, text = table("--pool-training-seeds")
+    rows_apart = sorted({m for m, *_ in apart if m.startswith("Ours")})
+    assert rows_apart == ["Ours (action attention) (seed1)", "Ours (action attention) (seed2)"]
+    row = pooled[("Ours (action attention) (2 training seeds)", "0.05", "10")]
+    assert row["seeds"] == "2" and row["pairs"] == "10"  # two checkpoints, each on 2 x 5 pairs
+    one = apart[("Ours (action attention) (seed1)", "0.05", "10")]  # its two seeds' coverages, 5 pairs each
+    assert float(row["coverage"]) == pytest.approx(float(one["coverage"]))  # the same checkpoint twice
+    assert float(row["coverage_std"]) == 0.0  # ... so no spread over training seeds
+    assert pooled[("GA", "0.05", "10")]["seeds"] == "2"  # baselines stay per pair seed
+    assert "over their training seeds" in text
