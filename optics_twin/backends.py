@@ -24,7 +24,7 @@ import torch
 
 from optics_twin.beamline import Beamline, load
 from optics_twin.camera_view import CameraView
-from optics_twin.schema import BeamlineError
+from optics_twin.errors import UsageError
 
 BACKENDS = ("raytrace", "surrogate")
 
@@ -123,6 +123,6 @@ def make_backend(kind: str, beamline: Beamline | str | Path, surrogate: str | Pa
         return RaytraceBackend(beamline, **kwargs)
     if kind == "surrogate":
         if surrogate is None:
-            raise BeamlineError("backend 'surrogate' needs a checkpoint (--surrogate CKPT)")
+            raise UsageError("backend 'surrogate' needs a checkpoint (--surrogate CKPT)")
         return SurrogateBackend(beamline, surrogate, device=kwargs.get("device"))
-    raise BeamlineError(f"unknown backend {kind!r}; expected one of {', '.join(BACKENDS)}")
+    raise UsageError(f"unknown backend {kind!r}; expected one of {', '.join(BACKENDS)}")

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from optics_twin.errors import CheckpointError, OpticsTwinError
 from optics_twin.schema import BeamlineError
 
 MAX_CHECKPOINT_BYTES = 2 * 1024**3
@@ -156,45 +157,47 @@ def _non_finite(obj, where="") -> str | None:
 def read_checkpoint(path: str | Path, fmt: str, what: str) -> dict:
     """The dict saved at ``path``, checked: plain data only, format ``fmt``, intact digest, finite tensors.
 
-    Raises :class:`BeamlineError` with one line saying what is wrong; nothing in the file runs.
+    Raises :class:`~optics_twin.errors.CheckpointError` with one line saying what is wrong; nothing in the file runs.
     """
     path = Path(path)
     if not path.exists():
-        raise BeamlineError(f"{path}: cannot read the {what} checkpoint (no such file)")
+        raise CheckpointError(f"{path}: cannot read the {what} checkpoint (no such file)")
     if not path.is_file():
-        raise BeamlineError(f"{path}: cannot read the {what} checkpoint (not a regular file)")
+        raise CheckpointError(f"{path}: cannot read the {what} checkpoint (not a regular file)")
     if not zipfile.is_zipfile(path):
-        raise BeamlineError(f"{path}: cannot read the {what} checkpoint (not a torch checkpoint file)")
+        raise CheckpointError(f"{path}: cannot read the {what} checkpoint (not a torch checkpoint file)")
     if path.stat().st_size > MAX_CHECKPOINT_BYTES:
-        raise BeamlineError(f"{path}: {path.stat().st_size / 1e9:.1f} GB is too large for a {what} checkpoint")
+        raise CheckpointError(f"{path}: {path.stat().st_size / 1e9:.1f} GB is too large for a {what} checkpoint")
     try:
         saved = torch.load(path, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError:
-        raise BeamlineError(
+        raise CheckpointError(
             f"{path}: refused to load the {what} checkpoint: it holds objects other than tensors and plain "
             "data, which could run code when loaded (an optics-twin checkpoint never does)"
         ) from None
     except (OSError, RuntimeError, EOFError, ValueError, zipfile.BadZipFile, AttributeError, ImportError) as error:
-        raise BeamlineError(f"{path}: cannot read the {what} checkpoint ({str(error).splitlines()[0][:160]})") from None
+        raise CheckpointError(
+            f"{path}: cannot read the {what} checkpoint ({str(error).splitlines()[0][:160]})"
+        ) from None
     if not isinstance(saved, dict) or not str(saved.get("format", "")).startswith(fmt.rsplit("/", 1)[0]):
-        raise BeamlineError(f"{path}: not an optics-twin {what} checkpoint")
+        raise CheckpointError(f"{path}: not an optics-twin {what} checkpoint")
     if saved.get("format") in LEGACY_FORMATS:
-        raise BeamlineError(
+        raise CheckpointError(
             f"{path}: an old-format {what} checkpoint (no integrity digest); if you trust the file, convert it "
             f"once with: python -m optics_twin.checkpoint_io upgrade {path} NEW.pt"
         )
     if saved.get("format") != fmt:
-        raise BeamlineError(f"{path}: {what} checkpoint format {saved.get('format')!r}; this version reads {fmt!r}")
+        raise CheckpointError(f"{path}: {what} checkpoint format {saved.get('format')!r}; this version reads {fmt!r}")
     try:
         intact, bad = saved.get(DIGEST_KEY) == content_digest(saved), _non_finite(saved)
     except RecursionError:
-        raise BeamlineError(f"{path}: the {what} checkpoint nests its data deeper than any checkpoint does") from None
+        raise CheckpointError(f"{path}: the {what} checkpoint nests its data deeper than any checkpoint does") from None
     if not intact:
-        raise BeamlineError(
+        raise CheckpointError(
             f"{path}: the {what} checkpoint is corrupted or was modified (its SHA-256 digest does not match)"
         )
     if bad:
-        raise BeamlineError(f"{path}: the {what} checkpoint holds non-finite numbers (NaN or inf) in {bad}")
+        raise CheckpointError(f"{path}: the {what} checkpoint holds non-finite numbers (NaN or inf) in {bad}")
     return saved
 
 
@@ -202,13 +205,13 @@ def require_keys(path, saved: dict, keys: tuple[str, ...], what: str) -> None:
     """Raise a clear error if the checkpoint ``saved`` lacks any of ``keys``."""
     missing = [k for k in keys if k not in saved]
     if missing:
-        raise BeamlineError(f"{path}: the {what} checkpoint lacks {', '.join(missing)}")
+        raise CheckpointError(f"{path}: the {what} checkpoint lacks {', '.join(missing)}")
 
 
 def check_same_beamline(beamline, saved: dict, what: str) -> None:
     """Raise unless ``beamline`` is the one (same physics hash) that the checkpoint ``saved`` was made with."""
     if not beamline.matches(saved["beamline_sha256"]):
-        raise BeamlineError(
+        raise CheckpointError(
             f"{beamline.path}: the {what} was made with {saved['beamline_path']} "
             f"(physics sha256 {saved['beamline_sha256'][:12]}), not this beamline (sha256 {beamline.sha256[:12]}); "
             f"if only its description changed it would still match, so its optics differ"
@@ -238,11 +241,11 @@ def upgrade(source: str | Path, target: str | Path) -> dict:
             saved = torch.load(source, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError as error:
         first = str(error).strip().splitlines()[0][:200] if str(error).strip() else "a type outside the allow-list"
-        raise BeamlineError(
+        raise CheckpointError(
             f"{source}: holds more than an old checkpoint may (refused, nothing run): {first}"
         ) from None
     if not isinstance(saved, dict) or saved.get("format") not in LEGACY_FORMATS:
-        raise BeamlineError(f"{source}: not an old-format optics-twin checkpoint")
+        raise CheckpointError(f"{source}: not an old-format optics-twin checkpoint")
     saved["format"] = LEGACY_FORMATS[saved["format"]]
     _refresh_beamline_hash(saved)
     return save_checkpoint(target, saved)
@@ -276,7 +279,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         upgrade(args.old, args.new)
-    except (BeamlineError, OSError, pickle.UnpicklingError, RuntimeError) as error:
+    except (OpticsTwinError, OSError, pickle.UnpicklingError, RuntimeError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
     print(f"wrote {args.new}")

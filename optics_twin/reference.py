@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from optics_twin.beamline import Beamline
+from optics_twin.errors import DataError
 from optics_twin.npz import load_arrays
-from optics_twin.schema import BeamlineError
 
 CONVENTIONS = ("offsets", "absolute")
 MIN_SAMPLES = 10
@@ -37,7 +37,7 @@ def nominal_dof_values(beamline: Beamline) -> np.ndarray:
         for d in beamline.dofs:
             value = motor_zero[d.name]
             if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
-                raise BeamlineError(
+                raise DataError(
                     f"{beamline.path}: calibration.motor_zero.{d.name}: {value!r} is not a finite number ({d.unit})"
                 )
         return np.array([float(motor_zero[d.name]) for d in beamline.dofs])
@@ -47,14 +47,14 @@ def nominal_dof_values(beamline: Beamline) -> np.ndarray:
 def load_dataset(path: str | Path, beamline: Beamline, convention: str = "offsets"):
     """Read a dataset and return ``(dofs (n, D) offsets from nominal, states (n, 4) mm, valid (n,))``."""
     if convention not in CONVENTIONS:
-        raise BeamlineError(f"{path}: unknown params convention {convention!r}; expected one of {CONVENTIONS}")
+        raise DataError(f"{path}: unknown params convention {convention!r}; expected one of {CONVENTIONS}")
     arrays = load_arrays(path, ("params", "state"))  # headers checked before anything is loaded
     params, states = np.asarray(arrays["params"], float), np.asarray(arrays["state"], float)
     if not (np.isfinite(params).all() and np.isfinite(states).all()):
-        raise BeamlineError(f"{path}: params or state holds NaN or inf")
+        raise DataError(f"{path}: params or state holds NaN or inf")
     n_dofs = len(beamline.dofs)
     if params.ndim != 2 or params.shape[1] != n_dofs or states.shape != (params.shape[0], 4):
-        raise BeamlineError(
+        raise DataError(
             f"{path}: params {params.shape} and state {states.shape} do not fit {beamline.path} "
             f"({n_dofs} DOFs: params must be (n, {n_dofs}) and state (n, 4))"
         )
@@ -89,14 +89,14 @@ def read_dataset(path: str | Path, beamline: Beamline, convention: str = "auto")
     """
     path = Path(path)
     if not path.is_file():
-        raise BeamlineError(f"{path}: no such dataset file")
+        raise DataError(f"{path}: no such dataset file")
     low, high = beamline.dof_bounds
     if convention == "auto":
         raw_dofs, _, _ = load_dataset(path, beamline, "offsets")
         as_offsets = _inside_fraction(raw_dofs, low, high)
         as_absolute = _inside_fraction(raw_dofs - nominal_dof_values(beamline), low, high)
         if max(as_offsets, as_absolute) < 0.95:
-            raise BeamlineError(
+            raise DataError(
                 f"{path}: its params fit neither convention for {beamline.path} (only {100 * as_offsets:.0f} % "
                 f"inside the DOF ranges as offsets, {100 * as_absolute:.0f} % as absolute placements): "
                 "is it a dataset of this beamline?"
@@ -106,8 +106,8 @@ def read_dataset(path: str | Path, beamline: Beamline, convention: str = "auto")
     bad = ~(np.isfinite(dofs).all(1) & np.isfinite(states).all(1))
     if bad.any():
         rows = np.flatnonzero(bad)
-        raise BeamlineError(f"{path}: {bad.sum()} rows hold NaN or inf (rows {', '.join(map(str, rows[:5]))}...)")
+        raise DataError(f"{path}: {bad.sum()} rows hold NaN or inf (rows {', '.join(map(str, rows[:5]))}...)")
     if valid.sum() < MIN_SAMPLES:
-        raise BeamlineError(f"{path}: {valid.sum()} samples with a spot; calibration needs at least {MIN_SAMPLES}")
+        raise DataError(f"{path}: {valid.sum()} samples with a spot; calibration needs at least {MIN_SAMPLES}")
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     return Dataset(str(path), digest, convention, dofs, states, valid)

@@ -39,9 +39,8 @@ from optics_twin import cli
 from optics_twin.beamline import Beamline
 from optics_twin.beamline import load as load_beamline
 from optics_twin.checkpoint_io import check_same_beamline, read_checkpoint, require_keys, save_checkpoint
-from optics_twin.errors import CheckpointError, OpticsTwinError, error_exit
+from optics_twin.errors import CheckpointError, DataError, OpticsTwinError, error_exit
 from optics_twin.reference import read_dataset
-from optics_twin.schema import BeamlineError
 
 FORMAT = "optics-twin-surrogate/2"
 WMAE_BINS = (0.01, 0.05, 0.1)
@@ -165,7 +164,7 @@ def load(path: str | Path, device=None) -> Surrogate:
         return Surrogate(saved, device)
     except (RuntimeError, ValueError, KeyError, TypeError) as error:
         detail = " ".join(str(error).split())[:200]
-        raise BeamlineError(f"{path}: the surrogate checkpoint does not fit its network ({detail})") from None
+        raise CheckpointError(f"{path}: the surrogate checkpoint does not fit its network ({detail})") from None
 
 
 def trace_samples(beamline: Beamline, n: int, seed: int, batch: int = 512) -> tuple[np.ndarray, ...]:
@@ -225,7 +224,7 @@ def fit(
     torch.manual_seed(config.seed)
     hold, val, train = _split(len(dofs), config)
     if not valid[train].any():
-        raise BeamlineError("no training sample with the beam on the detector: nothing to fit")
+        raise DataError("no training sample with the beam on the detector: nothing to fit")
     low, high = beamline.dof_bounds
     mean = states[train][valid[train]].mean(0)
     std = states[train][valid[train]].std(0) + 1e-9
@@ -312,17 +311,17 @@ def held_out_report(surrogate: Surrogate, where: str) -> dict:
     it stores: a file could claim them); a network that predicts NaN or inf there is refused."""
     held = surrogate.checkpoint.get("heldout")
     if not isinstance(held, dict) or not {"dofs", "states", "valid"} <= set(held):
-        raise BeamlineError(f"{where}: the surrogate carries no held-out samples (heldout: dofs, states, valid)")
+        raise CheckpointError(f"{where}: the surrogate carries no held-out samples (heldout: dofs, states, valid)")
     dofs, states = np.asarray(held["dofs"], float), np.asarray(held["states"], float)
     valid = np.asarray(held["valid"], bool)
     n, d = len(dofs), len(surrogate.dof_names)
     if dofs.shape != (n, d) or states.shape != (n, 4) or valid.shape != (n,) or n == 0:
-        raise BeamlineError(f"{where}: held-out samples of shapes {dofs.shape}, {states.shape}, {valid.shape}")
+        raise CheckpointError(f"{where}: held-out samples of shapes {dofs.shape}, {states.shape}, {valid.shape}")
     if not (np.isfinite(dofs).all() and np.isfinite(states).all()):
-        raise BeamlineError(f"{where}: held-out samples hold NaN or inf")
+        raise CheckpointError(f"{where}: held-out samples hold NaN or inf")
     predicted, predicted_valid = surrogate.predict(dofs)
     if not np.isfinite(predicted).all():
-        raise BeamlineError(f"{where}: the network predicts NaN or inf on its held-out samples")
+        raise CheckpointError(f"{where}: the network predicts NaN or inf on its held-out samples")
     return error_report(predicted, predicted_valid, states, valid)
 
 

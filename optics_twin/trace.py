@@ -181,7 +181,7 @@ def sensitivity(
     dofs = torch.zeros(1, len(beamline.dofs), dtype=torch.float64, requires_grad=True)
     stats = beamline.spot(dofs, offsets=offsets, n_rays=n_rays, seed=seed).stats
     if not bool(stats.valid[0]):
-        raise BeamlineError(f"{beamline.path}: the beam is lost at this configuration: no sensitivities")
+        raise UsageError(f"{beamline.path}: the beam is lost at this configuration: no sensitivities")
     rows = [torch.autograd.grad(stats.state[0, c], dofs, retain_graph=c < 3)[0][0] for c in range(4)]
     jac = torch.stack(rows).numpy()
     return {

@@ -27,8 +27,7 @@ import numpy as np
 from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.beamline import load
-from optics_twin.errors import OpticsTwinError, error_exit
-from optics_twin.schema import BeamlineError
+from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from rl.aligners import ALIGNER_METHODS, make_aligner, run_aligner
 from rl.aligners.guard import DEFAULT_MARGIN, check_guard_options, guarded
 from rl.env import AlignmentTask, wmae
@@ -102,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
         options = {}
         if args.start is not None:
             if len(args.start) != task.n_dofs:
-                raise BeamlineError(
+                raise UsageError(
                     f"--start: {len(args.start)} numbers for {task.n_dofs} DOFs {backend.beamline.dof_names}"
                 )
             options["initial_dofs"] = args.start
@@ -111,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             pairs = task.initial(np.random.default_rng(args.seed), 1, options)
         except ValueError as error:
-            raise BeamlineError(str(error)) from None
+            raise UsageError(str(error)) from None
         aligner = make_aligner(args.method, model, args.agent, backend.beamline, args.allow_other_beamline)
         check_guard_options(args.guard, args.guard_fallback)
         if args.guard:

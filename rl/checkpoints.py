@@ -109,7 +109,7 @@ def load_agent(path: str | Path, device="cpu") -> tuple[DDPG, dict]:
         agent.load_state_dict(saved["agent"])
     except (RuntimeError, ValueError, KeyError, TypeError, AttributeError) as error:
         detail = " ".join(str(error).split())[:200]  # torch's messages span lines: one line here
-        raise BeamlineError(f"{path}: the agent checkpoint does not fit its networks ({detail})") from None
+        raise CheckpointError(f"{path}: the agent checkpoint does not fit its networks ({detail})") from None
     normaliser = agent.normaliser
     if float(normaliser.count) < 0 or bool((normaliser.m2 < 0).any()):
         raise CheckpointError(f"{path}: agent checkpoint field agent.normaliser: a negative count or variance")
@@ -141,7 +141,7 @@ def check_agent_beamline(beamline, saved: dict, checkpoint: str | Path, allow_ot
         check_same_beamline(beamline, saved, "agent")
         return
     if saved["dof_names"] != beamline.dof_names:
-        raise BeamlineError(f"{checkpoint}: its DOFs are not {beamline.path}'s")
+        raise CheckpointError(f"{checkpoint}: its DOFs are not {beamline.path}'s")
     print(f"warning: {beamline.path} is not the beamline the agent was trained on", file=sys.stderr)
 
 

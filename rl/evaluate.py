@@ -30,8 +30,7 @@ from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.beamline import load as load_beamline
 from optics_twin.checkpoint_io import atomic_write
-from optics_twin.errors import OpticsTwinError, UsageError, error_exit
-from optics_twin.schema import BeamlineError
+from optics_twin.errors import CheckpointError, OpticsTwinError, UsageError, error_exit
 from rl.align import state_argument
 from rl.aligners.base import Aligner, EpisodeResult, run_aligner
 from rl.aligners.guard import guarded
@@ -105,7 +104,7 @@ def score_checkpoints(
     loaded = [load_agent(path) for path in checkpoints]  # every file checked here, before any cell runs
     hashes = {saved["beamline_sha256"] for _, saved in loaded}
     if len(hashes) > 1:
-        raise BeamlineError(f"{checkpoints}: the checkpoints were trained on different beamlines")
+        raise CheckpointError(f"{checkpoints}: the checkpoints were trained on different beamlines")
     config = loaded[0][1]["config"]
     machine = (config["backend"], config["beamline"], config.get("surrogate"))
     task = AlignmentTask(make_backend(*machine))

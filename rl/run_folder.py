@@ -28,7 +28,6 @@ import numpy as np
 from optics_twin.checkpoint_io import atomic_write
 from optics_twin.errors import UsageError
 from optics_twin.extras import installed
-from optics_twin.schema import BeamlineError
 
 RUN_FILES = ("config.json", "metrics.csv", "best.pt", "last.pt", "buffer.npz", "learning_curve.png")
 IDENTITY = (
@@ -159,7 +158,7 @@ def check(run_dir: Path, config: dict, resume: bool, overwrite: bool, saved: dic
         if (run_dir / "metrics.csv").exists():
             metric_rows(run_dir / "metrics.csv")  # readable before anything is written
     elif holds_a_run(run_dir) and not overwrite:
-        raise BeamlineError(
+        raise UsageError(
             f"{run_dir} already holds a training run: continue it with --resume {run_dir}, or start afresh "
             "there with --overwrite (which deletes it), or choose another --run-dir"
         )

@@ -37,7 +37,6 @@ from optics_twin.checkpoint_io import check_same_beamline
 from optics_twin.cli import option
 from optics_twin.errors import CheckpointError, OpticsTwinError, UsageError, error_exit
 from optics_twin.npz import load_arrays
-from optics_twin.schema import BeamlineError
 from rl import checkpoints, run_folder
 from rl.agents import ACTORS, DDPG, DDPGConfig, HindsightBuffer
 from rl.aligners.policy import PolicyView
@@ -257,7 +256,7 @@ class Training:
         saved = checkpoints.load(run_dir / "last.pt")
         check_same_beamline(self.beamline, saved, "run to resume")
         if saved.get("policy_only"):
-            raise BeamlineError(f"{run_dir / 'last.pt'}: a policy-only export cannot resume training")
+            raise CheckpointError(f"{run_dir / 'last.pt'}: a policy-only export cannot resume training")
         try:
             self.agent.load_state_dict(saved["agent"])
             stored = load_arrays(  # headers checked, bounded by the buffer these options make, before loading
@@ -578,9 +577,7 @@ def parse_args(argv) -> tuple[TrainConfig, bool, bool]:
     if config.backend == "surrogate" and not config.surrogate:
         raise UsageError("--backend surrogate needs --surrogate CHECKPOINT")
     if config.lr_anneal_from is not None and config.lr_anneal_from >= config.total_steps:
-        raise BeamlineError(
-            f"--lr-anneal-from {config.lr_anneal_from}: must be before --total-steps {config.total_steps}"
-        )
+        raise UsageError(f"--lr-anneal-from {config.lr_anneal_from}: must be before --total-steps {config.total_steps}")
     return config, bool(args.resume), bool(args.overwrite)
 
 

@@ -18,6 +18,7 @@ import yaml
 
 import optics_twin
 from optics_twin.checkpoint_io import read_checkpoint, save_checkpoint
+from optics_twin.errors import CheckpointError
 from optics_twin.schema import BeamlineError
 from rl.env import BeamlineAlign
 from tests.conftest import REPO, SYSTEM1, committed, tiny_train_config
@@ -108,7 +109,7 @@ def test_a_crafted_surrogate_is_refused_and_its_payload_never_runs(tmp_path, cap
 def test_the_legacy_loader_is_explicit_and_only_for_old_formats(tmp_path):
     path = tmp_path / "old.pt"
     torch.save({"format": "optics-twin-agent/1", "agent": {}}, path)
-    with pytest.raises(BeamlineError, match="old-format"):
+    with pytest.raises(CheckpointError, match="old-format"):
         read_checkpoint(path, "optics-twin-agent/2", "agent")
 
 

@@ -7,7 +7,7 @@ import pytest
 from optics_twin import surrogate
 from optics_twin.backends import make_backend
 from optics_twin.checkpoint_io import read_checkpoint, save_checkpoint
-from optics_twin.schema import BeamlineError
+from optics_twin.errors import CheckpointError
 from rl.env import BeamlineAlign
 from tests.conftest import SYSTEM1, committed
 
@@ -68,7 +68,7 @@ def test_mismatched_beamline_is_a_clear_error(fitted, tmp_path):
     _, _, path, _ = fitted
     other = tmp_path / "system1_changed.yaml"
     other.write_text(SYSTEM1.read_text().replace("radius: 948.0", "radius: 950.0"))
-    with pytest.raises(BeamlineError, match="made with .*system1.yaml"):
+    with pytest.raises(CheckpointError, match="made with .*system1.yaml"):
         make_backend("surrogate", other, surrogate=path)
 
 

@@ -22,8 +22,7 @@ import rerun as rr
 from optics_twin import cli
 from optics_twin.backends import RaytraceBackend
 from optics_twin.beamline import load
-from optics_twin.errors import OpticsTwinError, error_exit
-from optics_twin.schema import BeamlineError
+from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from rl.aligners import make_aligner
 from rl.checkpoints import load_agent, saved_path
 from rl.env import AlignmentTask, wmae
@@ -47,7 +46,7 @@ def record_episode(
     """Run and record one episode; return its outcome and how many steps were logged."""
     if beamline_path is None:
         if checkpoint is None:
-            raise BeamlineError("give --beamline (or an agent CHECKPOINT, whose beamline is used)")
+            raise UsageError("give --beamline (or an agent CHECKPOINT, whose beamline is used)")
         beamline_path = saved_path(load_agent(checkpoint)[1]["config"]["beamline"], checkpoint, "beamline")
     beamline = load(beamline_path)
     aligner = make_aligner(method, beamline, checkpoint)

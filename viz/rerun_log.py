@@ -31,8 +31,8 @@ import rerun.blueprint as rrb
 import torch
 
 from optics_twin.beamline import Beamline, Spot
+from optics_twin.errors import UsageError
 from optics_twin.pose import rotation_matrix
-from optics_twin.schema import BeamlineError
 from viz.meshes import detector_mesh, mirror_mesh, optics_window
 
 ARRIVED = (80, 200, 120)
@@ -82,7 +82,7 @@ def close_recording(rec) -> None:
         rec.flush()
     except RuntimeError as error:
         reason = str(error).strip().splitlines()[0]
-        raise BeamlineError(
+        raise UsageError(
             f"the Rerun viewer did not take the recording ({reason}); on a machine without a "
             "display use --save FILE.rrd and open it elsewhere with `rerun FILE.rrd`"
         ) from None
@@ -101,7 +101,7 @@ def _spawn_viewer(rec, default_blueprint) -> None:
         rec.spawn(default_blueprint=default_blueprint)
     except RuntimeError as error:
         reason = str(error).strip().splitlines()[0]
-        raise BeamlineError(
+        raise UsageError(
             f"could not start the Rerun viewer ({reason}); use --save FILE.rrd and open it later with `rerun FILE.rrd`"
         ) from None
 

@@ -36,8 +36,7 @@ from optics_twin.calibrate import (
 from optics_twin.calibrate.data import split
 from optics_twin.calibrate.errors import error_summary, format_summary
 from optics_twin.checkpoint_io import atomic_write_text
-from optics_twin.errors import OpticsTwinError, error_exit
-from optics_twin.schema import BeamlineError
+from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 
 
 def _groups(text: str) -> tuple[str, ...]:
@@ -113,7 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _check_folders(args) -> None:
     for path in [getattr(args, "out", None), getattr(args, "json", None)]:
         if path and not Path(path).resolve().parent.is_dir():
-            raise BeamlineError(f"{path}: its folder does not exist")
+            raise UsageError(f"{path}: its folder does not exist")
 
 
 def _report(args, argv: list[str]) -> int:

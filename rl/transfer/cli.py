@@ -11,7 +11,7 @@ from pathlib import Path
 from optics_twin import cli
 from optics_twin.beamline import load
 from optics_twin.checkpoint_io import atomic_write_rows, atomic_write_text
-from optics_twin.errors import OpticsTwinError, UsageError, error_exit
+from optics_twin.errors import CheckpointError, DataError, OpticsTwinError, UsageError, error_exit
 from optics_twin.schema import BeamlineError
 from rl.aligners.guard import check_guard_options
 from rl.checkpoints import load_agent
@@ -101,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _refuse_quick_over_shipped(args, paths: Paths) -> None:
     if not paths.data.is_file():
-        raise BeamlineError(f"{paths.data}: the reference data is not there (run from the repository root)")
+        raise DataError(f"{paths.data}: the reference data is not there (run from the repository root)")
     if args.quick:
         targets = [paths.machine, paths.calibrated] if args.command == "prepare" else [paths.machine_twin]
         shipped = [t for t in targets if Path(t).is_file()]
@@ -176,9 +176,7 @@ def run_matrix(args, paths: Paths, argv) -> int:
     machine_file, maker = (paths.machine_twin, "machine-twin") if args.machine == "twin" else (paths.machine, "prepare")
     for needed in (paths.calibrated, machine_file):
         if not needed.is_file():
-            raise BeamlineError(
-                f"{needed}: not there; make it with: python -m rl.transfer {maker} --system {args.system}"
-            )
+            raise UsageError(f"{needed}: not there; make it with: python -m rl.transfer {maker} --system {args.system}")
     agents = _labelled_files(args.agents, "--agents", "checkpoint")
     models = _labelled_files(args.models, "--models", "beamline")
     if args.guard and not Path(args.guard).is_file():
@@ -212,7 +210,7 @@ def _check_rows_fit(environments: list[Column], agents: dict, models: dict, args
     dof_names = environments[0].task.backend.beamline.dof_names
     for checkpoint in agents.values():
         if load_agent(checkpoint)[1]["dof_names"] != dof_names:
-            raise BeamlineError(f"{checkpoint}: its DOFs are not {args.system}'s")
+            raise CheckpointError(f"{checkpoint}: its DOFs are not {args.system}'s")
     for model in models.values():
         if load(model).dof_names != dof_names:
             raise BeamlineError(f"{model}: its DOFs are not {args.system}'s")
@@ -241,4 +239,4 @@ def matrix_cells(args, environments: list[Column], agents: dict, models: dict, p
 
 def _need_data_and_twin(paths: Paths) -> None:
     if not paths.data.is_file() or not paths.calibrated.is_file():
-        raise BeamlineError(f"{paths.data} and {paths.calibrated} are both needed (make the twin with prepare)")
+        raise UsageError(f"{paths.data} and {paths.calibrated} are both needed (make the twin with prepare)")

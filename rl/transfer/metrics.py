@@ -11,6 +11,7 @@ import torch
 
 from optics_twin.backends import RaytraceBackend, SurrogateBackend
 from optics_twin.beamline import Beamline, load
+from optics_twin.errors import CheckpointError
 from optics_twin.schema import BeamlineError
 from rl.aligners.base import Aligner, run_aligner
 from rl.aligners.guard import guarded
@@ -91,7 +92,7 @@ def evaluate_agent(
     with ``fallback`` one that falls back on the model-based aligner where it would hold the agent still."""
     agent, saved = load_agent(checkpoint)
     if saved["dof_names"] != column.task.backend.beamline.dof_names:
-        raise BeamlineError(f"{checkpoint}: its DOFs are not {column.name}'s")
+        raise CheckpointError(f"{checkpoint}: its DOFs are not {column.name}'s")
     aligner: Aligner = PolicyAligner(agent, PolicyView.of(saved["config"]))
     if guard is not None:
         aligner = guarded(aligner, guard, fallback=fallback)

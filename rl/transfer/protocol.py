@@ -14,7 +14,6 @@ from optics_twin.backends import RaytraceBackend, SurrogateBackend
 from optics_twin.beamline import Beamline, load
 from optics_twin.errors import UsageError
 from optics_twin.reference import Dataset, read_dataset
-from optics_twin.schema import BeamlineError
 
 SPLIT_SEED = 20261214
 REFERENCE = Path("data/reference")  # committed with the repository (its README); commands run from its root
@@ -165,7 +164,7 @@ def spread_report(paths: Paths, spec_path: str, samples: int, seed: int) -> dict
     twin = load(paths.calibrated)
     spread = spot_spread(twin, RandomizationSpec.read(spec_path), samples, seed)
     if not len(spread):
-        raise BeamlineError(f"{spec_path}: no random configuration of {paths.calibrated} saw the beam; raise --samples")
+        raise UsageError(f"{spec_path}: no random configuration of {paths.calibrated} saw the beam; raise --samples")
     part = calibration_part(paths)
     predicted, valid = RaytraceBackend(twin).state(part.dofs)
     both = valid & part.valid
