@@ -40,23 +40,35 @@ class Table:
     out_flag: str | None = "--out"  # None: the module takes its folder otherwise (in args), or prints
     stdout_to: str | None = None  # file in the output folder that receives what the module prints
     notes: tuple[str, ...] = field(default_factory=tuple)
+    # a sweep spec whose trials make the table's agents (their checkpoints are too many to ship): the full
+    # command runs it first (``rl.sweep`` resumes, so finished trials are not trained again); --quick does not
+    sweep: str | None = None
 
 
+TABLE1_SWEEPS = {system: f"benchmarks/sweeps/table1_{system}_mlp.yaml" for system in ("system1", "system2")}
 PAPER_RECIPE = tuple(f"{AGENTS}/system1_paper_recipe_{k}.pt" for k in ("attention", "no_attention", "ddpg"))
 
 
-def table1_in_the_mlp(system: str, agents: tuple[str, ...], what: str) -> Table:
-    """The paper's Table 1 methods on ``system``'s Zemax-fitted MLP: 500 pairs x 3 pair seeds, BO on 30."""
+def sweep_checkpoints(spec: str, agents: tuple[str, ...], seeds: tuple[int, ...] = (0, 1, 2)) -> tuple[str, ...]:
+    """The best checkpoint of each trial of the sweep ``spec`` (``rl.sweep``'s run folders)."""
+    name = Path(spec).stem
+    return tuple(f"runs/sweeps/{name}/trials/agent={a}-seed{s}/best.pt" for a in agents for s in seeds)
+
+
+def table1_in_the_mlp(system: str, agents: tuple[str, ...], what: str, sweep: str) -> Table:
+    """The paper's Table 1 methods on ``system``'s Zemax-fitted MLP: 500 pairs x 3 pair seeds, BO on 30; the
+    agents trained there by ``sweep`` pooled by training seed (``--pool-training-seeds``)."""
     machine = ("--beamline", f"beamlines/{system}.yaml", "--backend", "surrogate")
     machine += ("--surrogate", f"checkpoints/surrogates/{system}_zemax.pt")
     return Table(
         f"table1_{system}_mlp",
         "rl.benchmark",
         machine
-        + ("--agents", *agents, "--methods", "DE", "GA", "PSO", "BO")
+        + ("--agents", *agents, "--pool-training-seeds", "--methods", "DE", "GA", "PSO", "BO")
         + ("--pairs", "500", "--seeds", "0", "1", "2", "--slow-pairs", "30", "--workers", "2"),
         (*machine, "--quick", "--methods", "PSO"),
         what,
+        sweep=sweep,
     )
 
 
@@ -89,13 +101,15 @@ TABLES: dict[str, Table] = {
     ),
     "table1-system1-mlp": table1_in_the_mlp(
         "system1",
-        (f"{AGENTS}/system1_agent_paper_mlp.pt", *PAPER_RECIPE),
-        "the paper's Table 1 methods on its own environment (system1's Zemax-fitted MLP), 500 pairs x 3 pair seeds",
+        (*sweep_checkpoints(TABLE1_SWEEPS["system1"], ("attention", "no-attention", "ddpg")), *PAPER_RECIPE),
+        "the paper's Table 1 on its own environment (system1's Zemax-fitted MLP): 3 training seeds x 500 pairs x 3",
+        TABLE1_SWEEPS["system1"],
     ),
     "table1-system2-mlp": table1_in_the_mlp(
         "system2",
-        (f"{AGENTS}/system2_agent.pt",),
-        "the same for system2 (its Zemax-fitted MLP); the agent was trained on the drawing",
+        (*sweep_checkpoints(TABLE1_SWEEPS["system2"], ("attention",)), f"{AGENTS}/system2_agent.pt"),
+        "the same for system2 (its Zemax-fitted MLP): the attention agent at 3 training seeds",
+        TABLE1_SWEEPS["system2"],
     ),
     "paper-table-system2": Table(
         "system2_raytrace",
@@ -275,12 +289,18 @@ def main(argv: list[str] | None = None) -> int:
     module, command_args = command(args.name, args.quick, out)
     if out.is_dir() and "--overwrite" in importlib.import_module(module).build_parser()._option_string_actions:
         command_args = [*command_args, "--overwrite"]  # regenerating a table is what this command is for
+    if table.sweep and not args.quick:
+        print(f"first: python -m rl.sweep {table.sweep}")
     print(f"python -m {module} " + " ".join(repr(a) if " " in a else a for a in command_args))
     for note in table.notes:
         print(f"note: {note}")
     if args.dry_run:
         return 0
     started = time.perf_counter()
+    if table.sweep and not args.quick:
+        code = importlib.import_module("rl.sweep").main([table.sweep])
+        if code != 0:
+            return code
     run = importlib.import_module(module).main
     if table.stdout_to:
         out.mkdir(parents=True, exist_ok=True)
