@@ -62,14 +62,7 @@ def agent_row_labels(checkpoints: list[str], environment: str, pool: bool = Fals
     """One table row per checkpoint: the agent's kind (and what it trained on, if not this environment),
     with the file's name added wherever two checkpoints would otherwise share a label; with ``pool``,
     checkpoints that share one are one row instead, its training seeds (their number in brackets)."""
-    labels = {}
-    for checkpoint in checkpoints:
-        saved = load_agent(checkpoint)[1]
-        label = AGENT_LABELS.get(saved["agent_kind"], saved["agent_kind"])
-        trained_on = environment_label(saved["config"]["backend"], saved["config"].get("surrogate"))
-        if trained_on != environment:
-            label += f" [trained on {trained_on}]"
-        labels[checkpoint] = label
+    labels = {checkpoint: agent_label(load_agent(checkpoint)[1], environment) for checkpoint in checkpoints}
     counts: dict[str, int] = {}
     for label in labels.values():
         counts[label] = counts.get(label, 0) + 1
@@ -107,11 +100,15 @@ def agent_curves(checkpoint: str, task: AlignmentTask, pairs, max_k: int, enviro
     with torch.no_grad():
         result = run_episodes(agent, task, pairs, max_k, 1e-12, PolicyView.of(saved["config"]))
     best = np.minimum.accumulate(result.history, axis=1)
+    return agent_label(saved, environment), best, 1 + np.arange(max_k + 1)
+
+
+def agent_label(saved: dict, environment: str) -> str:
+    """An agent's row name: its kind, and what it trained on where that is not ``environment``
+    (environment_label), so that rows stay distinct."""
     label = AGENT_LABELS.get(saved["agent_kind"], saved["agent_kind"])
     trained_on = environment_label(saved["config"]["backend"], saved["config"].get("surrogate"))
-    if trained_on != environment:  # say what it learnt on, so rows stay distinct
-        label += f" [trained on {trained_on}]"
-    return label, best, 1 + np.arange(max_k + 1)
+    return label if trained_on == environment else f"{label} [trained on {trained_on}]"
 
 
 def summarise(curves: dict, max_ks=MAX_KS, epsilons=EPSILONS, seconds_per_episode: dict | None = None) -> list[dict]:
