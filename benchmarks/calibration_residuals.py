@@ -1,7 +1,7 @@
 """What a calibrated twin still misses: the structure of its residuals against the measured samples.
 
-    python benchmarks/calibration_residuals.py beamlines/system1_calibrated.yaml data/reference/system1_zemax.npz
-    python benchmarks/calibration_residuals.py beamlines/system1_calibrated.yaml data/reference/system1_zemax.npz \
+    python -m benchmarks.calibration_residuals beamlines/system1_calibrated.yaml data/reference/system1_zemax.npz
+    python -m benchmarks.calibration_residuals beamlines/system1_calibrated.yaml data/reference/system1_zemax.npz \
         --out runs/residuals/system1
 
 The residual ``measured - twin`` of each state component on the file's own calibration split is fitted,
@@ -15,34 +15,21 @@ every DOF (``residuals.png``). Lengths in mm, the printed terms in um.
 from __future__ import annotations
 
 import argparse
-import itertools
 import sys
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import least_squares
 
 import optics_twin
+from benchmarks.polynomial_fits import quadratic_features, robust_fit, standardise
 from optics_twin.calibrate import predict, read_dataset, training_rows
 from optics_twin.errors import OpticsTwinError, error_exit
 
 NAMES = ("cx", "cy", "a", "b")
 
 
-def robust_fit(features: np.ndarray, target: np.ndarray, scale: float = 0.01) -> np.ndarray:
-    """Coefficients (with the intercept last) of ``target ~ features`` under a Huber loss at ``scale`` mm."""
-    x = np.column_stack([features, np.ones(len(features))])
-    start = np.linalg.lstsq(x, target, rcond=None)[0]
-    return least_squares(lambda c: x @ c - target, start, loss="huber", f_scale=scale).x
-
-
-def quadratic_features(u: np.ndarray) -> tuple[np.ndarray, list[tuple[int, int]]]:
-    pairs = list(itertools.combinations_with_replacement(range(u.shape[1]), 2))
-    return np.column_stack([u] + [u[:, i] * u[:, j] for i, j in pairs]), pairs
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python benchmarks/calibration_residuals.py", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.calibration_residuals", description=__doc__)
     parser.add_argument("beamline", help="a calibrated beamline YAML (its calibration block names the split)")
     parser.add_argument("data", help="the dataset it was calibrated on (.npz)")
     parser.add_argument("--terms", type=int, default=6, help="largest quadratic terms printed per component")
@@ -63,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     train, held = train[both[train]], held[both[held]]
     residual = data.states - states
     low, high = beamline.dof_bounds
-    u = 2 * (data.dofs - low) / (high - low) - 1
+    u = standardise(data.dofs, low, high)
     quadratic, pairs = quadratic_features(u)
     labels = [*beamline.dof_names, *(f"{beamline.dof_names[i]}*{beamline.dof_names[j]}" for i, j in pairs)]
     print(f"{args.beamline} on {args.data}: {len(train)} training and {len(held)} held-out rows with a spot in both")
