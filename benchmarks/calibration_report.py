@@ -1,19 +1,23 @@
 """How well each model of a beamline predicts measured samples it never saw, and how many it needs.
 
-    python benchmarks/calibration_report.py beamlines/system1.yaml data/reference/system1_zemax.npz \
+    python -m benchmarks.calibration_report beamlines/system1.yaml data/reference/system1_zemax.npz \
         --out results/calibration/system1
-    python benchmarks/calibration_report.py beamlines/system2.yaml data/reference/system2_zemax.npz \
-        --out results/calibration/system2 --sizes 50 200 1000 all
+    python -m benchmarks.calibration_report beamlines/system2.yaml data/reference/system2_zemax.npz \
+        --out results/calibration/system2 --calibrated beamlines/system2_calibrated.yaml
 
 On the held-out split that ``python -m optics_twin.calibrate`` uses by default (10 %, seed 0), for
 each number of training samples (the first N of the seeded training order): the drawing (nominal
-twin), the twin calibrated on those N samples, a linear least-squares fit per state component, and
-the paper's MLP architecture fitted to the same N samples (``optics_twin.surrogate.fit``); the calibrated
-twin is scored with its empirical size readout and without it ("geometry only"). Prints and
-writes ``table.md``/``table.csv`` (MAE per component, mean WMAE, fractions within 0.01/0.05/0.1 mm,
-beam-arrival agreement), ``data_efficiency.png`` (held-out WMAE against N) and ``command.txt``. Also
-estimates an upper bound of the data's own noise from nearest-neighbour pairs (the part of their state
-difference a linear model does not explain). Lengths mm.
+twin), the twin calibrated on those N samples, the fitted polynomials of ``benchmarks.polynomial_fits``
+(linear, quadratic with a ridge penalty, quadratic under a Huber loss at 0.01 mm) and the paper's MLP
+architecture fitted to the same N samples (``optics_twin.surrogate.fit``); the calibrated twin is scored
+with its empirical size readout and without it ("geometry only"). With ``--calibrated FILE`` the twin is
+that calibrated file, not fitted again, and the others are fitted on the samples its calibration was
+(its recorded split). The calibrated twin is also scored with its camera's lost threshold fitted on the
+same samples (``optics_twin.calibrate.lost_threshold``). Prints and writes ``table.md``/``table.csv`` (MAE
+per component, mean WMAE, fractions within 0.01/0.05/0.1 mm, how many of the samples the data lost the
+model says lost, and how many of those with a spot), ``data_efficiency.png`` (held-out WMAE against N)
+and ``command.txt``. Also estimates an upper bound of the data's own noise from nearest-neighbour pairs
+(the part of their state difference a linear model does not explain). Lengths mm.
 """
 
 from __future__ import annotations
@@ -29,19 +33,20 @@ import numpy as np
 import torch
 
 import optics_twin
-from optics_twin.calibrate import FitSettings, calibrate, predict
+from benchmarks.polynomial_fits import linear_fit, quadratic_huber_fit, quadratic_ridge_fit
+from optics_twin.calibrate import FitSettings, calibrate, predict, training_rows
 from optics_twin.calibrate.data import split
 from optics_twin.calibrate.errors import error_summary
+from optics_twin.calibrate.lost_threshold import fit_lost_threshold, with_lost_threshold
+from optics_twin.calibrate.size_readout import without_slopes
+from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.reference import read_dataset
 from optics_twin.surrogate import FitConfig, Surrogate
 from optics_twin.surrogate import fit as fit_mlp
 
-
-def linear_fit(dofs, states, valid):
-    """A least-squares plane per state component on the samples with a spot; predicts every row valid."""
-    x = np.column_stack([np.ones(valid.sum()), dofs[valid]])
-    coef, *_ = np.linalg.lstsq(x, states[valid], rcond=None)
-    return lambda d: (np.column_stack([np.ones(len(d)), d]) @ coef, np.ones(len(d), bool))
+POLYNOMIALS = {"linear": linear_fit, "quadratic, ridge": quadratic_ridge_fit, "quadratic, Huber": quadratic_huber_fit}
+LOST = "calibrated, lost threshold"
+MODELS = ("calibrated twin", LOST, "calibrated, geometry only", *POLYNOMIALS, "MLP (paper)")
 
 
 def mlp_fit(beamline, dofs, states, valid, seed):
@@ -67,11 +72,12 @@ def noise_floor(dofs, states, valid, low, high) -> np.ndarray:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("beamline")
-    parser.add_argument("data")
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.calibration_report", description=__doc__)
+    parser.add_argument("beamline", help="the drawing (beamline YAML)")
+    parser.add_argument("data", help="measured samples (.npz)")
     parser.add_argument("--out", required=True)
     parser.add_argument("--sizes", nargs="+", default=["25", "50", "100", "200", "500", "1000", "all"])
+    parser.add_argument("--calibrated", help="score this calibrated file (on its own split) instead of fitting one")
     parser.add_argument("--holdout", type=float, default=0.1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--restarts", type=int, default=FitSettings.restarts)
@@ -83,26 +89,43 @@ def main(argv=None) -> int:
     os.environ.setdefault("TQDM_DISABLE", "1")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    beamline = optics_twin.load(args.beamline)
-    data = read_dataset(args.data, beamline)
-    train, held = split(len(data.dofs), args.holdout, args.seed)
-    sizes = [len(train) if s == "all" else min(int(s), len(train)) for s in args.sizes]
+    try:
+        beamline = optics_twin.load(args.beamline)
+        data = read_dataset(args.data, beamline)
+        calibrated = optics_twin.load(args.calibrated) if args.calibrated else None
+        train, held = training_rows(calibrated, data) if calibrated else split(len(data.dofs), args.holdout, args.seed)
+    except OpticsTwinError as error:
+        return error_exit(error)
+    sizes = [len(train)] if calibrated else [len(train) if s == "all" else min(int(s), len(train)) for s in args.sizes]
+    low, high = beamline.dof_bounds
     rows, started = [], time.perf_counter()
 
     def score(method, n, predicted, seconds):
         summary = error_summary(*predicted, data.states[held], data.valid[held])
         rows.append({"method": method, "samples": n, "seconds": round(seconds, 1), **flatten(summary)})
-        print(f"{method:>16} N={n:5d}: held-out mean WMAE {summary['wmae_mean']:.4f} mm ({seconds:.0f} s)", flush=True)
+        print(f"{method:>25} N={n:5d}: held-out mean WMAE {summary['wmae_mean']:.4f} mm ({seconds:.0f} s)", flush=True)
+
+    def score_lost_threshold(twin, fitted_rows):  # the same twin, its camera's lost threshold fitted on those rows
+        t = time.perf_counter()
+        fit = fit_lost_threshold(twin, data, fitted_rows, held)
+        score(LOST, len(fitted_rows), predict(with_lost_threshold(twin, fit.fraction), data.dofs[held]), 0.0)
+        rows[-1].update(seconds=round(time.perf_counter() - t, 1), min_arrived_fraction=fit.fraction)
 
     score("drawing", 0, predict(beamline, data.dofs[held]), 0.0)
     for n in sizes:
         rows_n = train[:n]
         d, s, v = data.dofs[rows_n], data.states[rows_n], data.valid[rows_n]
-        t = time.perf_counter()
-        score("linear", n, linear_fit(d, s, v)(data.dofs[held]), time.perf_counter() - t)
+        for name, fit in POLYNOMIALS.items():
+            t = time.perf_counter()
+            score(name, n, fit(d, s, v, low, high)(data.dofs[held]), time.perf_counter() - t)
         t = time.perf_counter()
         torch.manual_seed(args.seed)
         score("MLP (paper)", n, mlp_fit(beamline, d, s, v, args.seed)(data.dofs[held]), time.perf_counter() - t)
+        if calibrated is not None:
+            score("calibrated, geometry only", n, predict(without_slopes(calibrated), data.dofs[held]), 0.0)
+            score("calibrated twin", n, predict(calibrated, data.dofs[held]), 0.0)
+            score_lost_threshold(calibrated, rows_n)
+            continue
         t = time.perf_counter()
         result = calibrate(
             beamline,
@@ -118,8 +141,9 @@ def main(argv=None) -> int:
         if geometry is not None:  # the same fit before its empirical size readout (dof_slopes)
             rows.append({"method": "calibrated, geometry only", "samples": n, "seconds": round(seconds, 1)})
             rows[-1].update(flatten(geometry))
-            print(f"{'geometry only':>16} N={n:5d}: held-out mean WMAE {geometry['wmae_mean']:.4f} mm", flush=True)
+            print(f"{'calibrated, geometry only':>25} N={n:5d}: held-out mean WMAE {geometry['wmae_mean']:.4f} mm")
         score("calibrated twin", n, predict(result.beamline, data.dofs[held]), seconds)
+        score_lost_threshold(result.beamline, rows_n)
     floor = noise_floor(data.dofs, data.states, data.valid, *beamline.dof_bounds)
     write(out, rows, floor, args, time.perf_counter() - started, len(held))
     return 0
@@ -130,12 +154,15 @@ def flatten(summary: dict) -> dict:
     flat.update({f"mae_{k}": v for k, v in summary["mae"].items()})
     flat.update({f"within_{k}": v for k, v in summary["within"].items()})
     flat["beam_arrival_agreement"] = summary["beam_arrival_agreement"]
+    lost, spot = summary["lost_in_data"], summary["samples"] - summary["lost_in_data"]
+    flat["lost_said_lost"] = summary["lost_in_data_and_model"] / lost if lost else float("nan")
+    flat["spot_said_lost"] = summary["lost_in_model_only"] / spot if spot else float("nan")
     return flat
 
 
 def write(out: Path, rows: list[dict], floor: np.ndarray, args, seconds: float, n_held: int) -> None:
     with open(out / "table.csv", "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer = csv.DictWriter(handle, fieldnames=list(dict.fromkeys(k for r in rows for k in r)), restval="")
         writer.writeheader()
         writer.writerows(rows)
     largest = max(r["samples"] for r in rows)
@@ -143,8 +170,9 @@ def write(out: Path, rows: list[dict], floor: np.ndarray, args, seconds: float, 
         f"### {Path(args.beamline).stem}: held-out errors ({n_held} samples never fitted), "
         f"trained on all {largest} training samples",
         "",
-        "| model | mean WMAE | MAE cx | MAE cy | MAE a | MAE b | <= 0.01 | <= 0.05 | <= 0.1 | beam arrival agrees |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| model | mean WMAE | MAE cx | MAE cy | MAE a | MAE b | <= 0.01 | <= 0.05 | <= 0.1 | lost, said lost | "
+        "spot, said lost |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         if r["samples"] in (0, largest):
@@ -152,7 +180,7 @@ def write(out: Path, rows: list[dict], floor: np.ndarray, args, seconds: float, 
                 f"| {r['method']} | **{r['wmae_mean']:.4f}** | {r['mae_cx']:.4f} | {r['mae_cy']:.4f} | "
                 f"{r['mae_a']:.4f} | {r['mae_b']:.4f} | {100 * r['within_0.01']:.1f} % | "
                 f"{100 * r['within_0.05']:.1f} % | {100 * r['within_0.1']:.1f} % | "
-                f"{100 * r['beam_arrival_agreement']:.1f} % |"
+                f"{percent(r['lost_said_lost'])} | {percent(r['spot_said_lost'])} |"
             )
     lines += [
         "",
@@ -161,7 +189,7 @@ def write(out: Path, rows: list[dict], floor: np.ndarray, args, seconds: float, 
         "| model | " + " | ".join(str(n) for n in sorted({r["samples"] for r in rows if r["samples"]})) + " |",
         "|---|" + "---|" * len({r["samples"] for r in rows if r["samples"]}),
     ]
-    for method in ("calibrated twin", "calibrated, geometry only", "linear", "MLP (paper)"):
+    for method in MODELS:
         cells = [f"{r['wmae_mean']:.4f}" for r in sorted(rows, key=lambda r: r["samples"]) if r["method"] == method]
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
     wmae_floor = 0.5 * floor[0] + 0.5 * floor[1] + floor[2] + floor[3]
@@ -172,10 +200,14 @@ def write(out: Path, rows: list[dict], floor: np.ndarray, args, seconds: float, 
     ]
     (out / "table.md").write_text("\n".join(lines) + "\n")
     plot(out / "data_efficiency.png", rows, Path(args.beamline).stem, wmae_floor)
-    command = "python benchmarks/calibration_report.py " + " ".join(sys.argv[1:])
+    command = "python -m benchmarks.calibration_report " + " ".join(sys.argv[1:])
     (out / "command.txt").write_text(f"{command}\n# {seconds:.0f} s on this machine\n")
     print((out / "table.md").read_text())
     print(f"wrote {out}/table.csv, table.md, data_efficiency.png, command.txt")
+
+
+def percent(fraction: float) -> str:
+    return "-" if fraction != fraction else f"{100 * fraction:.1f} %"
 
 
 def plot(path: Path, rows: list[dict], name: str, floor: float) -> None:
@@ -183,7 +215,7 @@ def plot(path: Path, rows: list[dict], name: str, floor: float) -> None:
 
     fig = Figure(figsize=(6.5, 4))
     ax = fig.subplots()
-    styles = (("calibrated twin", "o-"), ("calibrated, geometry only", "o:"), ("linear", "s--"), ("MLP (paper)", "^:"))
+    styles = zip(MODELS, ("o-", "x-", "o:", "s--", "d--", "D-", "^:"), strict=True)
     for method, style in styles:
         points = sorted((r["samples"], r["wmae_mean"]) for r in rows if r["method"] == method)
         if not points:

@@ -3,10 +3,12 @@
     python -m optics_twin.calibrate fit BEAMLINE --data FILE.npz --out CALIBRATED.yaml
     python -m optics_twin.calibrate report BEAMLINE --data FILE.npz [--split held-out|all]
     python -m optics_twin.calibrate size-readout CALIBRATED.yaml --data FILE.npz --out NEW.yaml
+    python -m optics_twin.calibrate lost-threshold CALIBRATED.yaml --data FILE.npz --out NEW.yaml
 
 ``fit`` is the default: ``python -m optics_twin.calibrate BEAMLINE --data ... --out ...`` (the form every
 calibrated file's ``calibration.command`` records) runs it. ``size-readout`` refits only the empirical size
-readout of a calibrated file, on the samples it was fitted on.
+readout of a calibrated file, on the samples it was fitted on; ``lost-threshold`` fits the fraction of the
+beam below which its camera reports "beam lost" (``optics_twin.calibrate.lost_threshold``) on the same samples.
 """
 
 from __future__ import annotations
@@ -32,9 +34,11 @@ from optics_twin.calibrate import (
     read_dataset,
     refit_size_readout,
     save,
+    training_rows,
 )
 from optics_twin.calibrate.data import split
 from optics_twin.calibrate.errors import error_summary, format_summary
+from optics_twin.calibrate.lost_threshold import fit_lost_threshold, write_lost_threshold
 from optics_twin.checkpoint_io import atomic_write_text
 from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 
@@ -47,7 +51,7 @@ def _groups(text: str) -> tuple[str, ...]:
     return groups
 
 
-COMMANDS = ("fit", "report", "size-readout")
+COMMANDS = ("fit", "report", "size-readout", "lost-threshold")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -106,6 +110,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     readout.add_argument("beamline", metavar="CALIBRATED", help="calibrated beamline YAML")
     readout.add_argument("--out", type=cli.output_file_of(".yaml", ".yml"), required=True, help="YAML to write")
+    lost = command(
+        "lost-threshold", "fit the fraction of the beam below which the camera reports it lost", _lost_threshold
+    )
+    lost.add_argument("beamline", metavar="CALIBRATED", help="calibrated beamline YAML")
+    lost.add_argument("--out", type=cli.output_file_of(".yaml", ".yml"), required=True, help="YAML to write")
+    lost.add_argument(
+        "--max-false",
+        type=cli.fraction,
+        default=0.02,
+        help="largest fraction of the fitted samples with a spot that may be called lost (default: 0.02)",
+    )
     return parser
 
 
@@ -144,6 +159,23 @@ def _size_readout(args, argv: list[str]) -> int:
     if report["held_out"]:
         print(format_summary("geometry only, held out", report["geometry_only_held_out"]))
         print(format_summary("with size readout, held out", report["held_out"]))
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _lost_threshold(args, argv: list[str]) -> int:
+    beamline = load(args.beamline)
+    data = read_dataset(args.data, beamline, args.convention)
+    train, held = training_rows(beamline, data)
+    fit = fit_lost_threshold(beamline, data, train, held, args.max_false)
+    raw = beamline.spec.model_dump(mode="json", exclude_none=True, warnings=False)
+    save(write_lost_threshold(raw, fit, "python -m optics_twin.calibrate " + shlex.join(argv)), args.out)
+    print(
+        f"beam lost below {fit.fraction:.2f} of the rays: of the data's lost samples it catches "
+        f"{100 * fit.caught_fitted:.1f} % of {fit.lost_fitted} fitted and {100 * fit.caught_held_out:.1f} % of "
+        f"{fit.lost_held_out} held out; it calls {100 * fit.false_fitted:.1f} % / {100 * fit.false_held_out:.1f} % "
+        "of those with a spot lost"
+    )
     print(f"wrote {args.out}")
     return 0
 
