@@ -46,6 +46,7 @@ from optics_twin.surrogate import fit as fit_mlp
 
 POLYNOMIALS = {"linear": linear_fit, "quadratic, ridge": quadratic_ridge_fit, "quadratic, Huber": quadratic_huber_fit}
 LOST = "calibrated, lost threshold"
+MIN_LOST = 10  # the lost threshold is fitted only on rows holding at least this many of the data's losses
 MODELS = ("calibrated twin", LOST, "calibrated, geometry only", *POLYNOMIALS, "MLP (paper)")
 
 
@@ -106,6 +107,8 @@ def main(argv=None) -> int:
         print(f"{method:>25} N={n:5d}: held-out mean WMAE {summary['wmae_mean']:.4f} mm ({seconds:.0f} s)", flush=True)
 
     def score_lost_threshold(twin, fitted_rows):  # the same twin, its camera's lost threshold fitted on those rows
+        if (~data.valid[fitted_rows]).sum() < MIN_LOST:  # too few of the data's losses to fit it on
+            return
         t = time.perf_counter()
         fit = fit_lost_threshold(twin, data, fitted_rows, held)
         score(LOST, len(fitted_rows), predict(with_lost_threshold(twin, fit.fraction), data.dofs[held]), 0.0)
@@ -182,16 +185,18 @@ def write(out: Path, rows: list[dict], floor: np.ndarray, args, seconds: float, 
                 f"{100 * r['within_0.05']:.1f} % | {100 * r['within_0.1']:.1f} % | "
                 f"{percent(r['lost_said_lost'])} | {percent(r['spot_said_lost'])} |"
             )
+    sizes = sorted({r["samples"] for r in rows if r["samples"]})
     lines += [
         "",
         "held-out mean WMAE (mm) against the number of training samples:",
         "",
-        "| model | " + " | ".join(str(n) for n in sorted({r["samples"] for r in rows if r["samples"]})) + " |",
-        "|---|" + "---|" * len({r["samples"] for r in rows if r["samples"]}),
+        "| model | " + " | ".join(str(n) for n in sizes) + " |",
+        "|---|" + "---|" * len(sizes),
     ]
     for method in MODELS:
-        cells = [f"{r['wmae_mean']:.4f}" for r in sorted(rows, key=lambda r: r["samples"]) if r["method"] == method]
-        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+        cells = {r["samples"]: f"{r['wmae_mean']:.4f}" for r in rows if r["method"] == method}
+        if cells:
+            lines.append(f"| {method} | " + " | ".join(cells.get(n, "-") for n in sizes) + " |")
     wmae_floor = 0.5 * floor[0] + 0.5 * floor[1] + floor[2] + floor[3]
     lines += [
         "",
