@@ -207,7 +207,16 @@ TABLES: dict[str, Table] = {
         ("beamlines/system1.yaml", "data/reference/system1_zemax.npz", "--sizes")
         + ("25", "50", "100", "200", "500", "1000", "all", "--restarts", "0"),
         ("beamlines/system1.yaml", "data/reference/system1_zemax.npz", "--sizes", "25", "--restarts", "0"),
-        "how the calibrated twin, a linear fit and the paper's MLP predict held-out samples, against N",
+        "how the calibrated twin, fitted polynomials and the paper's MLP predict held-out samples, against N",
+    ),
+    "calibration-system2": Table(
+        "calibration/system2",
+        "benchmarks.calibration_report",
+        ("beamlines/system2.yaml", "data/reference/system2_zemax.npz", "--sizes", "50", "200", "1000", "all")
+        + ("--restarts", "0"),
+        ("beamlines/system2.yaml", "data/reference/system2_zemax.npz")
+        + ("--calibrated", "beamlines/system2_calibrated.yaml"),
+        "the same for system2, whose beam Zemax loses in 5 % of its samples",
     ),
     "bluesky-noise": Table(
         "bluesky",
