@@ -12,18 +12,21 @@ twin), the twin calibrated on those N samples, the fitted polynomials of ``bench
 architecture fitted to the same N samples (``optics_twin.surrogate.fit``); the calibrated twin is scored
 with its empirical size readout and without it ("geometry only"). With ``--calibrated FILE`` the twin is
 that calibrated file, not fitted again, and the others are fitted on the samples its calibration was
-(its recorded split). The calibrated twin is also scored with its camera's lost threshold fitted on the
-same samples (``optics_twin.calibrate.lost_threshold``). Prints and writes ``table.md``/``table.csv`` (MAE
-per component, mean WMAE, fractions within 0.01/0.05/0.1 mm, how many of the samples the data lost the
-model says lost, and how many of those with a spot), ``data_efficiency.png`` (held-out WMAE against N)
-and ``command.txt``. Also estimates an upper bound of the data's own noise from nearest-neighbour pairs
-(the part of their state difference a linear model does not explain). Lengths mm.
+(its recorded split); with ``--rows START:STOP`` everything uses only those rows of the file (one
+measurement session: system2's file holds three, docs/experiments.md). The calibrated twin is also
+scored with its camera's lost threshold fitted on the same samples (``optics_twin.calibrate.lost_threshold``).
+Prints and writes ``table.md``/``table.csv`` (MAE per component, mean WMAE, fractions within 0.01/0.05/0.1
+mm, how many of the samples the data lost the model says lost, and how many of those with a spot),
+``data_efficiency.png`` (held-out WMAE against N) and ``command.txt``. Also estimates an upper bound of
+the data's own noise from nearest-neighbour pairs (the part of their state difference a linear model does
+not explain). Lengths mm.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import os
 import sys
 import time
@@ -39,7 +42,7 @@ from optics_twin.calibrate.data import split
 from optics_twin.calibrate.errors import error_summary
 from optics_twin.calibrate.lost_threshold import fit_lost_threshold, with_lost_threshold
 from optics_twin.calibrate.size_readout import without_slopes
-from optics_twin.errors import OpticsTwinError, error_exit
+from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from optics_twin.reference import read_dataset
 from optics_twin.surrogate import FitConfig, Surrogate
 from optics_twin.surrogate import fit as fit_mlp
@@ -72,6 +75,30 @@ def noise_floor(dofs, states, valid, low, high) -> np.ndarray:
     return np.abs(residual).mean(0) / np.sqrt(2.0)
 
 
+def row_range(text: str) -> slice:
+    """``START:STOP`` (row indices of the data file, STOP exclusive) as a slice."""
+    try:
+        start, stop = (int(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected START:STOP, two row indices") from None
+    if not 0 <= start < stop:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected 0 <= START < STOP")
+    return slice(start, stop)
+
+
+def session(data, rows: slice):
+    """The rows ``rows`` of a dataset (a measurement session), as a dataset of their own."""
+    if rows.stop > len(data.dofs):
+        raise UsageError(f"{data.path}: --rows {rows.start}:{rows.stop} goes past its {len(data.dofs)} rows")
+    return dataclasses.replace(
+        data,
+        path=f"{data.path} [rows {rows.start}:{rows.stop}]",
+        dofs=data.dofs[rows],
+        states=data.states[rows],
+        valid=data.valid[rows],
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.calibration_report", description=__doc__)
     parser.add_argument("beamline", help="the drawing (beamline YAML)")
@@ -79,6 +106,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--out", required=True)
     parser.add_argument("--sizes", nargs="+", default=["25", "50", "100", "200", "500", "1000", "all"])
     parser.add_argument("--calibrated", help="score this calibrated file (on its own split) instead of fitting one")
+    parser.add_argument(
+        "--rows",
+        type=row_range,
+        metavar="START:STOP",
+        help="use only these rows of the data file (one measurement session; the split is within them)",
+    )
     parser.add_argument("--holdout", type=float, default=0.1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--restarts", type=int, default=FitSettings.restarts)
@@ -93,6 +126,10 @@ def main(argv=None) -> int:
     try:
         beamline = optics_twin.load(args.beamline)
         data = read_dataset(args.data, beamline)
+        if args.rows is not None:
+            if args.calibrated:
+                raise UsageError("--rows and --calibrated: a calibrated file is scored on the rows of its own split")
+            data = session(data, args.rows)
         calibrated = optics_twin.load(args.calibrated) if args.calibrated else None
         train, held = training_rows(calibrated, data) if calibrated else split(len(data.dofs), args.holdout, args.seed)
     except OpticsTwinError as error:
@@ -170,7 +207,9 @@ def write(out: Path, rows: list[dict], floor: np.ndarray, args, seconds: float, 
         writer.writerows(rows)
     largest = max(r["samples"] for r in rows)
     lines = [
-        f"### {Path(args.beamline).stem}: held-out errors ({n_held} samples never fitted), "
+        f"### {Path(args.beamline).stem}{f' rows {args.rows.start}:{args.rows.stop}' if args.rows else ''}: "
+        "held-out errors "
+        f"({n_held} samples never fitted), "
         f"trained on all {largest} training samples",
         "",
         "| model | mean WMAE | MAE cx | MAE cy | MAE a | MAE b | <= 0.01 | <= 0.05 | <= 0.1 | lost, said lost | "
