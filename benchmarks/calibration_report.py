@@ -13,7 +13,7 @@ architecture fitted to the same N samples (``optics_twin.surrogate.fit``); the c
 with its empirical size readout and without it ("geometry only"). With ``--calibrated FILE`` the twin is
 that calibrated file, not fitted again, and the others are fitted on the samples its calibration was
 (its recorded split); with ``--rows START:STOP`` everything uses only those rows of the file (one
-measurement session: system2's file holds three, docs/experiments.md). The calibrated twin is also
+measurement batch: system2's file holds three, docs/experiments.md). The calibrated twin is also
 scored with its camera's lost threshold fitted on the same samples (``optics_twin.calibrate.lost_threshold``).
 Prints and writes ``table.md``/``table.csv`` (MAE per component, mean WMAE, fractions within 0.01/0.05/0.1
 mm, how many of the samples the data lost the model says lost, and how many of those with a spot),
@@ -86,8 +86,8 @@ def row_range(text: str) -> slice:
     return slice(start, stop)
 
 
-def session(data, rows: slice):
-    """The rows ``rows`` of a dataset (a measurement session), as a dataset of their own."""
+def batch_of(data, rows: slice):
+    """The rows ``rows`` of a dataset (a measurement batch), as a dataset of their own."""
     if rows.stop > len(data.dofs):
         raise UsageError(f"{data.path}: --rows {rows.start}:{rows.stop} goes past its {len(data.dofs)} rows")
     return dataclasses.replace(
@@ -110,7 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--rows",
         type=row_range,
         metavar="START:STOP",
-        help="use only these rows of the data file (one measurement session; the split is within them)",
+        help="use only these rows of the data file (one measurement batch; the split is within them)",
     )
     parser.add_argument("--holdout", type=float, default=0.1)
     parser.add_argument("--seed", type=int, default=0)
@@ -129,7 +129,7 @@ def main(argv=None) -> int:
         if args.rows is not None:
             if args.calibrated:
                 raise UsageError("--rows and --calibrated: a calibrated file is scored on the rows of its own split")
-            data = session(data, args.rows)
+            data = batch_of(data, args.rows)
         calibrated = optics_twin.load(args.calibrated) if args.calibrated else None
         train, held = training_rows(calibrated, data) if calibrated else split(len(data.dofs), args.holdout, args.seed)
     except OpticsTwinError as error:

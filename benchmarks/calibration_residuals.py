@@ -9,7 +9,7 @@ on its training rows, by a linear and by a quadratic function of the DOFs (stand
 their ranges; robust Huber loss at 0.01 mm), and scored on the held-out rows. If the quadratic removes
 what the linear cannot, the twin misses a second-order effect of the DOFs named in the largest terms
 (printed in um at the range's end): physics to find, not noise. It also prints the residual in the file's
-row order, in blocks: samples measured in several sessions (a machine that changed between them) show as
+row order, in blocks: samples measured in several batches (a machine that changed between them) show as
 steps. With ``--out``, residual plots against every DOF (``residuals.png``) and against the row
 (``rows.png``). Lengths in mm, the printed terms in um.
 """
@@ -30,9 +30,9 @@ from optics_twin.errors import OpticsTwinError, error_exit
 NAMES = ("cx", "cy", "a", "b")
 
 
-def print_sessions(residual: np.ndarray, both: np.ndarray, blocks: int = 20) -> None:
+def print_batches(residual: np.ndarray, both: np.ndarray, blocks: int = 20) -> None:
     """The residual in the file's row order, in ``blocks`` equal blocks: its median per centre component and
-    the share of rows off by more than 0.1 mm (WMAE). Samples measured in several sessions of a drifting
+    the share of rows off by more than 0.1 mm (WMAE). Samples measured in several batches of a drifting
     machine show as steps between blocks, which no function of the DOFs can follow."""
     print(f"in the file's row order ({blocks} blocks): first row, median measured - twin cx, cy (mm), off > 0.1 mm")
     weights = np.array([0.5, 0.5, 1.0, 1.0])
@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         top = np.argsort(-np.abs(square[:-1]))[: args.terms]
         terms = ", ".join(f"{labels[k]} {1e3 * square[k]:+.1f}" for k in top)
         print(f"  {name:>2}: {mae[0]:.5f} -> {mae[1]:.5f} -> {mae[2]:.5f}   largest terms (um): {terms}")
-    print_sessions(residual, both)
+    print_batches(residual, both)
     if args.out:
         import matplotlib
 
@@ -111,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
             axes[c].plot(np.flatnonzero(both), 1e3 * residual[both, c], ",")
             axes[c].set_ylabel(f"{name} (um)", fontsize=7)
         axes[-1].set_xlabel("row of the data file")
-        fig.suptitle(f"{beamline.name}: measured - twin, in the file's order (a session shows as a step)", fontsize=9)
+        fig.suptitle(f"{beamline.name}: measured - twin, in the file's order (a batch shows as a step)", fontsize=9)
         fig.tight_layout()
         fig.savefig(out / "rows.png", dpi=110)
         print(f"wrote {out / 'residuals.png'} and {out / 'rows.png'}")
