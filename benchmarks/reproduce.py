@@ -218,6 +218,15 @@ TABLES: dict[str, Table] = {
         + ("--calibrated", "beamlines/system2_calibrated.yaml"),
         "the same for system2, whose beam Zemax loses in 5 % of its samples",
     ),
+    "calibration-system2-batch": Table(
+        "calibration/system2_batch_b",
+        "benchmarks.calibration_report",
+        ("beamlines/system2.yaml", "data/reference/system2_zemax.npz", "--rows", "464:3186")
+        + ("--sizes", "50", "200", "1000", "all", "--restarts", "0"),
+        ("beamlines/system2.yaml", "data/reference/system2_zemax.npz", "--rows", "464:3186", "--sizes", "25")
+        + ("--restarts", "0"),
+        "the same on rows 464-3185 of system2's file, its one consistent batch of Zemax samples (docs/experiments.md)",
+    ),
     "bluesky-noise": Table(
         "bluesky",
         "benchmarks.camera_noise",
