@@ -107,8 +107,11 @@ TABLES: dict[str, Table] = {
     ),
     "table1-system2-mlp": table1_in_the_mlp(
         "system2",
-        (*sweep_checkpoints(TABLE1_SWEEPS["system2"], ("attention",)), f"{AGENTS}/system2_agent.pt"),
-        "the same for system2 (its Zemax-fitted MLP): the attention agent at 3 training seeds",
+        (
+            *sweep_checkpoints(TABLE1_SWEEPS["system2"], ("attention", "no-attention", "ddpg")),
+            f"{AGENTS}/system2_agent.pt",
+        ),
+        "the same for system2 (its Zemax-fitted MLP): the paper's three agents at 3 training seeds each",
         TABLE1_SWEEPS["system2"],
     ),
     "paper-table-system2": Table(
