@@ -119,16 +119,15 @@ def recipe_name(choice: dict) -> str:
 
 
 def trial_config(spec: SweepSpec, choice: dict, seed: int, run_dir: Path):
-    """The trial's TrainConfig, every field checked as rl.train checks its options; paths made absolute so
-    that a trial runs the same from any working directory (a Ray worker's)."""
+    """The trial's TrainConfig, every field checked as rl.train checks its options. Its files (beamline,
+    surrogate, randomisation) stay as the sweep file names them, relative to the sweep's working directory,
+    where every trial runs (:func:`run_with_ray`): so its checkpoints name them as an ``rl.train`` run's do,
+    and load from any checkout of the repository."""
     from rl.train import config_from_dict
 
     options = {**spec.base, **choice, "seed": seed}
     ddpg = dict(options.pop("ddpg", None) or {})
     ddpg.update({k.removeprefix("ddpg."): options.pop(k) for k in list(options) if k.startswith("ddpg.")})
-    for key in ("beamline", "surrogate", "randomize"):
-        if isinstance(options.get(key), str):
-            options[key] = str(Path(options[key]).resolve())
     config = config_from_dict({**options, "ddpg": ddpg}, f"sweep {spec.name}, trial {recipe_name(choice)}")
     return dataclasses.replace(config, run_dir=str(run_dir.resolve()))
 
@@ -187,6 +186,7 @@ def run_with_ray(spec: SweepSpec, trials: list[Trial], out: Path, cpus: int | No
     from ray import tune
 
     os.environ.setdefault("RAY_CHDIR_TO_TRIAL_DIR", "0")  # trials keep the sweep's working directory
+    here = os.getcwd()  # ... and say so, for a worker that started elsewhere (a cluster's, on a shared disk)
     if address:
         ray.init(address=address, log_to_driver=False)
     else:
@@ -195,6 +195,7 @@ def run_with_ray(spec: SweepSpec, trials: list[Trial], out: Path, cpus: int | No
 
     def trainable(params):
         os.environ["OMP_NUM_THREADS"] = "1"
+        os.chdir(here)
         tune.report(run_trial(spec, by_name[params["trial"]]))
 
     tuner = tune.Tuner(

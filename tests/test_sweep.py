@@ -103,3 +103,13 @@ def test_the_example_sweep_file_plans_its_trials():
 
     trials = plan(read_spec(str(REPO / "examples" / "sweep_system1.yaml")), Path("runs/sweeps/system1_her"))
     assert [t.name for t in trials][:2] == ["her_ratio=0.5-seed0", "her_ratio=0.5-seed1"] and len(trials) == 6
+
+
+def test_a_trial_names_its_files_as_the_sweep_file_does(monkeypatch, tmp_path):
+    """Relative to the sweep's working directory, as an rl.train run's: its checkpoints load from any checkout."""
+    from rl.sweep import plan, read_spec, trial_config
+
+    monkeypatch.chdir(REPO)
+    spec = read_spec(str(write_spec(tmp_path, base={**TINY["base"], "beamline": "beamlines/system1.yaml"})))
+    trial = plan(spec, tmp_path / "out")[0]
+    assert trial_config(spec, trial.options, trial.seed, trial.run_dir).beamline == "beamlines/system1.yaml"
