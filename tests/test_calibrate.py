@@ -194,6 +194,31 @@ def test_cli_writes_a_valid_calibrated_file_that_traces_and_reports(tmp_path):
     assert calibrate_main(["report", str(out), "--data", str(path)]) == 0
 
 
+def test_a_batch_of_rows_is_fitted_and_judged_alone_and_the_file_says_which(tmp_path):
+    """``fit --rows 40:120``: training and held-out rows all inside the batch, recorded in the file's split, so
+    that everything reading the split (report, lost-threshold, the transfer protocol) uses the same rows."""
+    from optics_twin.calibrate import read_dataset, training_rows
+    from optics_twin.calibrate.data import split
+
+    beamline, data = perturbed_samples(SYSTEM1, {"pose.m2.x": -18.2}, 160, seed=7, n_rays=64)
+    path = tmp_path / "samples.npz"
+    np.savez(path, params=data.dofs, state=data.states)
+    out = tmp_path / "cal.yaml"
+    args = ["fit", str(SYSTEM1), "--data", str(path), "--out", str(out), "--fit", "poses", "--rays", "64"]
+    assert calibrate_main(args + ["--iterations", "2", "--restarts", "0", "--rows", "40:120"]) == 0
+    calibrated = optics_twin.load(out)
+    assert calibrated.spec.calibration["split"]["rows"] == [40, 120]
+    train, held = training_rows(calibrated, read_dataset(path, calibrated))
+    assert len(train) + len(held) == 80 and set(train) | set(held) == set(range(40, 120))
+    assert len(held) == 8 and calibrated.spec.calibration["split"]["held_out_samples"] == 8
+    # the same rows as the batch split on its own, shifted: a report on the batch alone scores the same samples
+    sub_train, sub_held = split(80, 0.1, 0)
+    assert (held == 40 + sub_held).all() and (train == 40 + sub_train).all()
+    assert calibrate_main(["report", str(out), "--data", str(path)]) == 0
+    with pytest.raises(SystemExit):
+        calibrate_main(args + ["--rows", "120:40"])
+
+
 @pytest.mark.parametrize(
     "argv, says",
     [

@@ -274,7 +274,12 @@ def test_surrogate_report_scores_the_network_now_and_refuses_one_that_predicts_i
 
 @pytest.mark.parametrize(
     "edit, says",
-    [("motor_zero", "calibration.motor_zero.m1.x"), ("split", "calibration.split.holdout")],
+    [
+        ("motor_zero", "calibration.motor_zero.m1.x"),
+        ("split", "calibration.split.holdout"),
+        ("rows", "calibration.split.rows"),
+        ("rows past the end", "calibration.split.rows"),
+    ],
 )
 def test_a_hand_edited_calibration_block_is_one_line(edit, says, tmp_path, capsys):
     import yaml
@@ -284,8 +289,10 @@ def test_a_hand_edited_calibration_block_is_one_line(edit, says, tmp_path, capsy
     raw = yaml.safe_load((REPO / "beamlines" / "system1_calibrated.yaml").read_text())
     if edit == "motor_zero":
         raw["calibration"]["motor_zero"] = {d: "zero" for d in committed("system1").dof_names}
-    else:
+    elif edit == "split":
         raw["calibration"]["split"]["holdout"] = "ten percent"
+    else:
+        raw["calibration"]["split"]["rows"] = [100, 10**6] if edit == "rows past the end" else [100, "end"]
     path = tmp_path / "edited.yaml"
     path.write_text(yaml.safe_dump(raw))
     code = main(["report", str(path), "--data", str(REPO / "data" / "reference" / "system1_zemax.npz")])

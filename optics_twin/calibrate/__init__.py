@@ -71,16 +71,18 @@ def calibrate(
     command: str = "",
     size_readout: bool = True,
     only: tuple[str, ...] | None = None,
+    rows: tuple[int, int] | None = None,
 ) -> Calibration:
     """Fit ``beamline`` to ``data``; score the result on the held-out samples (the file's own ray count).
 
     With ``size_readout`` (the default) the semi-axes' residual after the geometry fit is fitted as a
     linear function of the DOFs and written into ``detector.readout`` (see
     :mod:`optics_twin.calibrate.size_readout`); the report gives the held-out error with and without it.
-    ``only``: patterns naming which of the groups' numbers to fit (:class:`CalibrationModel`).
+    ``only``: patterns naming which of the groups' numbers to fit (:class:`CalibrationModel`). ``rows``:
+    ``(start, stop)``, fit and judge only those rows of the data file (one batch of measurements).
     """
     settings = settings or FitSettings(seed=seed)
-    train, held = split(len(data.dofs), holdout, seed, max_samples)
+    train, held = split(len(data.dofs), holdout, seed, max_samples, rows)
     fit_rows = train[data.valid[train]]
     model = CalibrationModel(
         beamline, groups, widths or PriorWidths(), n_rays=min(n_rays or beamline.n_rays, beamline.n_rays), only=only
@@ -122,6 +124,7 @@ def calibrate(
             "holdout": holdout,
             "seed": seed,
             "max_samples": max_samples,
+            **({"rows": [int(rows[0]), int(rows[1])]} if rows is not None else {}),
             "train_samples": int(len(train)),
             "fitted_samples": int(len(fit_rows)),
             "held_out_samples": int(len(held)),
@@ -163,12 +166,18 @@ def training_rows(beamline: Beamline, data: Dataset) -> tuple[np.ndarray, np.nda
             f"{beamline.path}: not calibrated on {data.path} (its calibration block names another data file "
             "or none), so which samples it was fitted on is unknown"
         )
-    return split(len(data.dofs), *calibration_split(beamline))
+    holdout, seed, max_samples, rows = calibration_split(beamline)
+    if rows is not None and rows[1] > len(data.dofs):
+        raise BeamlineError(
+            f"{beamline.path}: calibration.split.rows {list(rows)}: {data.path} has only {len(data.dofs)} rows"
+        )
+    return split(len(data.dofs), holdout, seed, max_samples, rows)
 
 
-def calibration_split(beamline: Beamline) -> tuple[float, int, int | None]:
-    """``(holdout, seed, max_samples)`` of the split a calibrated file records, each checked (the file may
-    have been edited by hand): a wrong one is a :class:`BeamlineError` naming the field."""
+def calibration_split(beamline: Beamline) -> tuple[float, int, int | None, tuple[int, int] | None]:
+    """``(holdout, seed, max_samples, rows)`` of the split a calibrated file records, each checked (the file
+    may have been edited by hand): a wrong one is a :class:`BeamlineError` naming the field. ``rows`` is
+    ``None`` where the file was fitted on every row."""
     s = (beamline.spec.calibration or {}).get("split")
     where = f"{beamline.path}: calibration.split"
     if not isinstance(s, dict):
@@ -182,7 +191,17 @@ def calibration_split(beamline: Beamline) -> tuple[float, int, int | None]:
         isinstance(max_samples, bool) or not isinstance(max_samples, int) or max_samples < 1
     ):
         raise BeamlineError(f"{where}.max_samples: {max_samples!r} is not a positive integer")
-    return float(holdout), seed, max_samples
+    rows = s.get("rows")
+    if rows is not None:
+        if (
+            not isinstance(rows, list)
+            or len(rows) != 2
+            or not all(isinstance(r, int) and not isinstance(r, bool) for r in rows)
+            or not 0 <= rows[0] < rows[1]
+        ):
+            raise BeamlineError(f"{where}.rows: {rows!r} is not [start, stop] with 0 <= start < stop")
+        rows = (rows[0], rows[1])
+    return float(holdout), seed, max_samples, rows
 
 
 def refit_size_readout(beamline: Beamline, data: Dataset, command: str = "") -> tuple[dict, dict]:

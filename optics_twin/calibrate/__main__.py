@@ -28,7 +28,6 @@ from optics_twin.calibrate import (
     GROUPS,
     FitSettings,
     calibrate,
-    calibration_split,
     describe,
     predict,
     read_dataset,
@@ -36,7 +35,6 @@ from optics_twin.calibrate import (
     save,
     training_rows,
 )
-from optics_twin.calibrate.data import split
 from optics_twin.calibrate.errors import error_summary, format_summary
 from optics_twin.calibrate.lost_threshold import fit_lost_threshold, write_lost_threshold
 from optics_twin.checkpoint_io import atomic_write_text
@@ -49,6 +47,16 @@ def _groups(text: str) -> tuple[str, ...]:
     if unknown or not groups:
         raise argparse.ArgumentTypeError(f"{text!r}: expected a comma-separated subset of {','.join(GROUPS)}")
     return groups
+
+
+def _rows(text: str) -> tuple[int, int]:
+    try:
+        start, stop = (int(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected START:STOP, two row indices") from None
+    if not 0 <= start < stop:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected 0 <= START < STOP")
+    return start, stop
 
 
 COMMANDS = ("fit", "report", "size-readout", "lost-threshold")
@@ -78,6 +86,13 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_argument("--out", type=cli.output_file_of(".yaml", ".yml"), required=True, help="calibrated YAML to write")
     fit.add_argument("--holdout", type=cli.fraction, default=0.1, help="fraction of samples held out and never fitted")
     fit.add_argument("--max-samples", type=cli.positive_int, default=None, help="fit on at most this many samples")
+    fit.add_argument(
+        "--rows",
+        type=_rows,
+        default=None,
+        metavar="START:STOP",
+        help="fit and judge only these rows of the data file (one batch of measurements; STOP exclusive)",
+    )
     fit.add_argument("--seed", type=cli.seed, default=0, help="seed of the split and of the random starts")
     fit.add_argument(
         "--fit", type=_groups, default=GROUPS, metavar="GROUPS", help=f"parameter groups to fit: {','.join(GROUPS)}"
@@ -138,7 +153,7 @@ def _report(args, argv: list[str]) -> int:
     note = "all samples"
     c = beamline.spec.calibration or {}
     if args.split == "held-out" and c.get("data", {}).get("sha256") == data.sha256:
-        _, held = split(len(data.dofs), *calibration_split(beamline))
+        _, held = training_rows(beamline, data)
         rows, note = held, f"the {len(held)} samples its calibration held out"
     elif args.split == "held-out":
         note = "all samples (this file was not calibrated on this dataset, so none of them were fitted)"
@@ -194,6 +209,7 @@ def _fit(args, argv: list[str]) -> int:
         seed=args.seed,
         n_rays=args.rays,
         settings=settings,
+        rows=args.rows,
         command="python -m optics_twin.calibrate " + " ".join(argv),
         size_readout=args.size_readout == "linear",
     )
