@@ -237,8 +237,9 @@ def test_each_subcommand_takes_only_its_own_options(argv, says, capsys):
 
 
 def test_the_command_a_calibrated_file_records_runs_again(tmp_path):
-    """Calibrated files record ``python -m optics_twin.calibrate BEAMLINE ...`` (fit, unnamed): it still
-    parses as a fit (written elsewhere: the shipped file itself is never overwritten)."""
+    """Calibrated files record ``python -m optics_twin.calibrate [fit] BEAMLINE ...`` (older ones leave the
+    default subcommand unnamed): it still parses as a fit (written elsewhere: the shipped file itself is
+    never overwritten)."""
     import shlex
 
     from optics_twin.calibrate.__main__ import COMMANDS, build_parser
@@ -250,6 +251,8 @@ def test_the_command_a_calibrated_file_records_runs_again(tmp_path):
     assert len(recorded) >= 2  # system1_calibrated.yaml, system2_calibrated.yaml
     for command in recorded:
         argv = shlex.split(command)[3:]  # after python -m optics_twin.calibrate
+        if argv[0] == "fit":
+            argv = argv[1:]
         assert argv[0] not in COMMANDS, command
         argv[argv.index("--out") + 1] = str(tmp_path / "again.yaml")
         args = build_parser().parse_args(["fit", *argv])

@@ -258,6 +258,9 @@ def header(raw: dict) -> str:
         f"{c['split']['fitted_samples']} samples fitted; fitted: {', '.join(c['fitted']['groups'])} "
         f"({c['fitted']['parameters']} numbers).",
     ]
+    if c["split"].get("rows"):
+        start, stop = c["split"]["rows"]
+        lines[3] = f"rows {start}-{stop - 1} of the data file only (one batch of measurements): " + lines[3]
     size = c.get("size_readout")
     if held:
         geometry = (size or {}).get("geometry_only_held_out")
@@ -268,6 +271,13 @@ def header(raw: dict) -> str:
         )
     if size:
         lines.append("detector.readout.dof_slopes is an empirical size correction fitted to the data, not geometry.")
+    lost = c.get("lost_threshold")
+    if lost:
+        lines.append(
+            f"detector.min_arrived_fraction {lost['min_arrived_fraction']} is fitted: below it the camera reports the "
+            f"beam lost (held out: {lost['held_out']['caught']} of the data's losses caught, "
+            f"{lost['held_out']['false']} of its spots called lost)."
+        )
     lines.append("Units: lengths mm, angles degrees. See docs/calibration.md; the 'calibration' block is provenance.")
     return "\n".join(lines)
 
