@@ -71,6 +71,8 @@ def test_cli_writes_the_threshold_and_its_provenance(measured, tmp_path, capsys)
     provenance = written.spec.calibration["lost_threshold"]
     assert provenance["fitted"]["caught"] == 1.0 and provenance["max_false"] == 0.0
     assert "lost-threshold" in provenance["command"]
+    held_out = written.spec.calibration["held_out"]  # the file's held-out figures are its new camera's
+    assert held_out["lost_in_data"] == held_out["lost_in_data_and_model"] > 0
 
 
 def test_cli_refuses_a_file_not_calibrated_on_the_data_and_a_bad_cap(measured, tmp_path, capsys):

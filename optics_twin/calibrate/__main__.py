@@ -27,6 +27,7 @@ from optics_twin.beamline import load
 from optics_twin.calibrate import (
     GROUPS,
     FitSettings,
+    _rounded,
     calibrate,
     describe,
     predict,
@@ -36,7 +37,7 @@ from optics_twin.calibrate import (
     training_rows,
 )
 from optics_twin.calibrate.errors import error_summary, format_summary
-from optics_twin.calibrate.lost_threshold import fit_lost_threshold, write_lost_threshold
+from optics_twin.calibrate.lost_threshold import fit_lost_threshold, with_lost_threshold, write_lost_threshold
 from optics_twin.checkpoint_io import atomic_write_text
 from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 
@@ -183,8 +184,16 @@ def _lost_threshold(args, argv: list[str]) -> int:
     data = read_dataset(args.data, beamline, args.convention)
     train, held = training_rows(beamline, data)
     fit = fit_lost_threshold(beamline, data, train, held, args.max_false)
-    raw = beamline.spec.model_dump(mode="json", exclude_none=True, warnings=False)
-    save(write_lost_threshold(raw, fit, "python -m optics_twin.calibrate " + shlex.join(argv)), args.out)
+    raw = write_lost_threshold(
+        beamline.spec.model_dump(mode="json", exclude_none=True, warnings=False),
+        fit,
+        "python -m optics_twin.calibrate " + shlex.join(argv),
+    )
+    if len(held):  # the file's held-out figures are its camera's now
+        thresholded = with_lost_threshold(beamline, fit.fraction)
+        summary = error_summary(*predict(thresholded, data.dofs[held]), data.states[held], data.valid[held])
+        raw["calibration"]["held_out"] = _rounded(summary)
+    save(raw, args.out)
     print(
         f"beam lost below {fit.fraction:.2f} of the rays: of the data's lost samples it catches "
         f"{100 * fit.caught_fitted:.1f} % of {fit.lost_fitted} fitted and {100 * fit.caught_held_out:.1f} % of "
