@@ -37,6 +37,7 @@ import torch
 
 import optics_twin
 from benchmarks.polynomial_fits import linear_fit, quadratic_huber_fit, quadratic_ridge_fit
+from optics_twin import cli
 from optics_twin.calibrate import FitSettings, calibrate, predict, training_rows
 from optics_twin.calibrate.data import split
 from optics_twin.calibrate.errors import error_summary
@@ -75,27 +76,17 @@ def noise_floor(dofs, states, valid, low, high) -> np.ndarray:
     return np.abs(residual).mean(0) / np.sqrt(2.0)
 
 
-def row_range(text: str) -> slice:
-    """``START:STOP`` (row indices of the data file, STOP exclusive) as a slice."""
-    try:
-        start, stop = (int(v) for v in text.split(":"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected START:STOP, two row indices") from None
-    if not 0 <= start < stop:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected 0 <= START < STOP")
-    return slice(start, stop)
-
-
-def batch_of(data, rows: slice):
-    """The rows ``rows`` of a dataset (a measurement batch), as a dataset of their own."""
-    if rows.stop > len(data.dofs):
-        raise UsageError(f"{data.path}: --rows {rows.start}:{rows.stop} goes past its {len(data.dofs)} rows")
+def batch_of(data, rows: tuple[int, int]):
+    """The rows ``start:stop`` of a dataset (a measurement batch), as a dataset of their own."""
+    start, stop = rows
+    if stop > len(data.dofs):
+        raise UsageError(f"{data.path}: --rows {start}:{stop} goes past its {len(data.dofs)} rows")
     return dataclasses.replace(
         data,
-        path=f"{data.path} [rows {rows.start}:{rows.stop}]",
-        dofs=data.dofs[rows],
-        states=data.states[rows],
-        valid=data.valid[rows],
+        path=f"{data.path} [rows {start}:{stop}]",
+        dofs=data.dofs[start:stop],
+        states=data.states[start:stop],
+        valid=data.valid[start:stop],
     )
 
 
@@ -108,7 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--calibrated", help="score this calibrated file (on its own split) instead of fitting one")
     parser.add_argument(
         "--rows",
-        type=row_range,
+        type=cli.row_range,
         metavar="START:STOP",
         help="use only these rows of the data file (one measurement batch; the split is within them)",
     )
@@ -207,7 +198,7 @@ def write(out: Path, rows: list[dict], floor: np.ndarray, args, seconds: float, 
         writer.writerows(rows)
     largest = max(r["samples"] for r in rows)
     lines = [
-        f"### {Path(args.beamline).stem}{f' rows {args.rows.start}:{args.rows.stop}' if args.rows else ''}: "
+        f"### {Path(args.beamline).stem}{' rows {}:{}'.format(*args.rows) if args.rows else ''}: "
         "held-out errors "
         f"({n_held} samples never fitted), "
         f"trained on all {largest} training samples",

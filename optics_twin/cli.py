@@ -138,6 +138,17 @@ def fraction(text: str) -> float:
     return value
 
 
+def row_range(text: str) -> tuple[int, int]:
+    """``START:STOP``, rows of a data file (STOP exclusive), as ``(start, stop)`` with 0 <= start < stop."""
+    try:
+        start, stop = (int(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected START:STOP, two row indices") from None
+    if not 0 <= start < stop:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected 0 <= START < STOP")
+    return start, stop
+
+
 def probability(text: str) -> float:
     """A probability in [0, 1]."""
     value = _number(text)

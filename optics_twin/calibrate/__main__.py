@@ -50,16 +50,6 @@ def _groups(text: str) -> tuple[str, ...]:
     return groups
 
 
-def _rows(text: str) -> tuple[int, int]:
-    try:
-        start, stop = (int(v) for v in text.split(":"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected START:STOP, two row indices") from None
-    if not 0 <= start < stop:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected 0 <= START < STOP")
-    return start, stop
-
-
 COMMANDS = ("fit", "report", "size-readout", "lost-threshold")
 
 
@@ -89,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_argument("--max-samples", type=cli.positive_int, default=None, help="fit on at most this many samples")
     fit.add_argument(
         "--rows",
-        type=_rows,
+        type=cli.row_range,
         default=None,
         metavar="START:STOP",
         help="fit and judge only these rows of the data file (one batch of measurements; STOP exclusive)",
