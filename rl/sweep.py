@@ -240,6 +240,8 @@ def summarise(spec: SweepSpec, trials: list[Trial], out: Path) -> list[dict]:
     for row in rows:
         cells = [
             f"{cell(row, f'coverage_{eps}', 3)} / {cell(row, f'avg_k_{eps}', 2)} / {cell(row, f'beam_lost_{eps}', 3)}"
+            if row["seeds"]
+            else "no trial finished yet"
             for eps in HELD_OUT_EPSILONS
         ]
         lines.append(f"| {row['recipe']} | {row['seeds']} | " + " | ".join(cells) + " |")

@@ -113,3 +113,15 @@ def test_a_trial_names_its_files_as_the_sweep_file_does(monkeypatch, tmp_path):
     spec = read_spec(str(write_spec(tmp_path, base={**TINY["base"], "beamline": "beamlines/system1.yaml"})))
     trial = plan(spec, tmp_path / "out")[0]
     assert trial_config(spec, trial.options, trial.seed, trial.run_dir).beamline == "beamlines/system1.yaml"
+
+
+def test_a_recipe_with_no_finished_trial_says_so_instead_of_nan(tmp_path):
+    from rl.sweep import plan, read_spec, summarise
+
+    spec = read_spec(str(write_spec(tmp_path)))
+    out = tmp_path / "out"
+    out.mkdir()
+    rows = summarise(spec, plan(spec, out), out)
+    table = (out / "table.md").read_text()
+    assert [r["seeds"] for r in rows] == [0, 0]
+    assert "no trial finished yet" in table and "nan" not in table
