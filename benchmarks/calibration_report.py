@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import dataclasses
 import os
 import sys
 import time
@@ -76,20 +75,6 @@ def noise_floor(dofs, states, valid, low, high) -> np.ndarray:
     return np.abs(residual).mean(0) / np.sqrt(2.0)
 
 
-def batch_of(data, rows: tuple[int, int]):
-    """The rows ``start:stop`` of a dataset (a measurement batch), as a dataset of their own."""
-    start, stop = rows
-    if stop > len(data.dofs):
-        raise UsageError(f"{data.path}: --rows {start}:{stop} goes past its {len(data.dofs)} rows")
-    return dataclasses.replace(
-        data,
-        path=f"{data.path} [rows {start}:{stop}]",
-        dofs=data.dofs[start:stop],
-        states=data.states[start:stop],
-        valid=data.valid[start:stop],
-    )
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.calibration_report", description=__doc__)
     parser.add_argument("beamline", help="the drawing (beamline YAML)")
@@ -117,12 +102,14 @@ def main(argv=None) -> int:
     try:
         beamline = optics_twin.load(args.beamline)
         data = read_dataset(args.data, beamline)
-        if args.rows is not None:
-            if args.calibrated:
-                raise UsageError("--rows and --calibrated: a calibrated file is scored on the rows of its own split")
-            data = batch_of(data, args.rows)
+        if args.rows is not None and args.calibrated:
+            raise UsageError("--rows and --calibrated: a calibrated file is scored on the rows of its own split")
         calibrated = optics_twin.load(args.calibrated) if args.calibrated else None
-        train, held = training_rows(calibrated, data) if calibrated else split(len(data.dofs), args.holdout, args.seed)
+        train, held = (
+            training_rows(calibrated, data)
+            if calibrated
+            else split(len(data.dofs), args.holdout, args.seed, rows=args.rows)
+        )
     except OpticsTwinError as error:
         return error_exit(error)
     sizes = [len(train)] if calibrated else [len(train) if s == "all" else min(int(s), len(train)) for s in args.sizes]
@@ -163,6 +150,7 @@ def main(argv=None) -> int:
             data,
             holdout=args.holdout,
             max_samples=n,
+            rows=args.rows,
             seed=args.seed,
             settings=FitSettings(seed=args.seed, restarts=args.restarts),
             show_progress=False,
@@ -175,7 +163,8 @@ def main(argv=None) -> int:
             print(f"{'calibrated, geometry only':>25} N={n:5d}: held-out mean WMAE {geometry['wmae_mean']:.4f} mm")
         score("calibrated twin", n, predict(result.beamline, data.dofs[held]), seconds)
         score_lost_threshold(result.beamline, rows_n)
-    floor = noise_floor(data.dofs, data.states, data.valid, *beamline.dof_bounds)
+    batch = slice(*args.rows) if args.rows else slice(None)
+    floor = noise_floor(data.dofs[batch], data.states[batch], data.valid[batch], *beamline.dof_bounds)
     write(out, rows, floor, args, time.perf_counter() - started, len(held))
     return 0
 

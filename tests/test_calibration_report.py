@@ -20,3 +20,16 @@ def test_report_scores_each_model_and_the_fitted_lost_threshold(measured, tmp_pa
     assert float(rows["calibrated, lost threshold"]["min_arrived_fraction"]) >= TRUE_FRACTION
     assert float(rows["quadratic, Huber"]["lost_said_lost"]) == 0.0  # a polynomial never says lost
     assert {"table.md", "data_efficiency.png", "command.txt"} <= {p.name for p in out.iterdir()}
+
+
+def test_report_on_one_batch_of_rows_splits_within_it(measured, tmp_path, capsys):  # noqa: F811
+    data, calibrated, _ = measured
+    out = tmp_path / "batch"
+    argv = [str(calibrated), str(data), "--out", str(out), "--rows", "100:300", "--sizes", "25", "--restarts", "0"]
+    assert main(argv) == 0
+    assert "rows 100:300: held-out errors (20 samples never fitted)" in (out / "table.md").read_text()
+    capsys.readouterr()
+    assert main([*argv[:4], "--rows", "100:300", "--calibrated", str(calibrated)]) == 2
+    assert "--rows and --calibrated" in capsys.readouterr().err
+    assert main([*argv[:4], "--rows", "100:5000"]) == 2  # past the file's 400 rows
+    assert "not a range of rows" in capsys.readouterr().err

@@ -1,10 +1,10 @@
 """When the camera reports "beam lost": the fraction of the beam its spot finder needs, fitted to measurements.
 
 A twin says the beam is lost when fewer than ``detector.min_arrived_fraction`` of its rays reach the sensor
-(0.05 by default: only a beam that is all but gone). A real spot finder gives up much earlier: Zemax's
-ellipse fit of the paper's system2, for one, reports no spot for a third of the configurations in which
-the twin still sees 60-95 % of its rays arrive, the rest of the beam cut off by a mirror's edge or the
-sensor's. This module fits that fraction on the samples a calibration was fitted on: the largest one at
+(0.05 by default: only a beam that is all but gone). A real spot finder gives up much earlier: of the
+samples Zemax reports lost on the paper's system2, the calibrated twin has under 5 % of its rays on the
+sensor for 14 % and under 80 % for 56 %, the rest of the beam cut off by a mirror's edge or the sensor's
+(docs/calibration.md). This module fits that fraction on the samples a calibration was fitted on: the largest one at
 which at most ``max_false`` of the samples where the data saw a spot would be called lost (calling more
 samples lost only ever catches more of the data's losses, and false alarms too, so the cap decides it).
 It is a readout number of the camera, written into ``detector.min_arrived_fraction``; the geometry is
