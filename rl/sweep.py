@@ -128,7 +128,8 @@ def trial_config(spec: SweepSpec, choice: dict, seed: int, run_dir: Path):
     options = {**spec.base, **choice, "seed": seed}
     ddpg = dict(options.pop("ddpg", None) or {})
     ddpg.update({k.removeprefix("ddpg."): options.pop(k) for k in list(options) if k.startswith("ddpg.")})
-    config = config_from_dict({**options, "ddpg": ddpg}, f"sweep {spec.name}, trial {recipe_name(choice)}")
+    where = f"sweep {spec.name}, trial {recipe_name(choice)}"
+    config = config_from_dict({**options, "ddpg": ddpg}, where, recorded=False)  # rl.train's defaults
     return dataclasses.replace(config, run_dir=str(run_dir.resolve()))
 
 

@@ -537,10 +537,14 @@ def read_run_config(path: Path, run: str) -> TrainConfig:
     return config_from_dict(saved, str(path), run)
 
 
-def config_from_dict(saved, where: str, run: str | None = None, *, ignore_unknown: bool = False) -> TrainConfig:
+def config_from_dict(
+    saved, where: str, run: str | None = None, *, ignore_unknown: bool = False, recorded: bool = True
+) -> TrainConfig:
     """A saved training configuration (a run's config.json, a checkpoint's ``config``) as a
     :class:`TrainConfig`, every field checked as the command line checks it; ``CheckpointError`` names the
-    field. ``ignore_unknown``: skip fields this version does not know (a checkpoint of an older version)."""
+    field. ``ignore_unknown``: skip fields this version does not know (a checkpoint of an older version).
+    ``recorded``: ``saved`` is a run's record, where a missing ``ddpg.clip_target`` is a run made before the
+    clip, which goes on without it; ``False`` for a new recipe (a sweep's), which gets every default."""
     if not isinstance(saved, dict) or not isinstance(saved.get("ddpg"), dict):
         raise CheckpointError(f"{where}: expected a JSON object with a 'ddpg' object")
     known = {f.name for f in dataclasses.fields(TrainConfig)}
@@ -548,7 +552,8 @@ def config_from_dict(saved, where: str, run: str | None = None, *, ignore_unknow
     unknown = sorted(set(saved) - known) + sorted(f"ddpg.{k}" for k in set(saved["ddpg"]) - known_ddpg)
     if unknown and not ignore_unknown:
         raise CheckpointError(f"{where}: unknown field(s) {', '.join(unknown)}")
-    ddpg = {"clip_target": False, **{k: v for k, v in saved["ddpg"].items() if k in known_ddpg}}
+    before_clip = {"clip_target": False} if recorded else {}
+    ddpg = {**before_clip, **{k: v for k, v in saved["ddpg"].items() if k in known_ddpg}}
     fields = {k: v for k, v in saved.items() if k in known}  # a run made before the clip goes on without it
     config = TrainConfig(**{**fields, "ddpg": DDPGConfig(**ddpg), "run_dir": run or str(saved.get("run_dir", ""))})
     check_config(config, where)

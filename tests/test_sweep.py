@@ -115,6 +115,23 @@ def test_a_trial_names_its_files_as_the_sweep_file_does(monkeypatch, tmp_path):
     assert trial_config(spec, trial.options, trial.seed, trial.run_dir).beamline == "beamlines/system1.yaml"
 
 
+def test_a_trial_gets_rl_train_defaults_for_what_its_sweep_file_does_not_say(tmp_path):
+    """A recipe is not an old run's record: no ddpg.clip_target in the file is rl.train's default (on)."""
+    from rl.agents.ddpg import DDPGConfig
+    from rl.sweep import plan, read_spec, trial_config
+    from rl.train import config_from_dict
+
+    spec = read_spec(str(write_spec(tmp_path, base={**TINY["base"], "ddpg": {"goal_error": True}})))
+    trial = plan(spec, tmp_path / "out")[0]
+    config = trial_config(spec, trial.options, trial.seed, trial.run_dir)
+    assert config.ddpg.clip_target is DDPGConfig().clip_target is True and config.ddpg.goal_error
+    said = write_spec(tmp_path, base={**TINY["base"], "ddpg": {"clip_target": False}})
+    spec = read_spec(str(said))
+    assert not trial_config(spec, trial.options, trial.seed, trial.run_dir).ddpg.clip_target
+    recorded = {"beamline": TINY["base"]["beamline"], "ddpg": {"goal_error": True}}  # a run from before the clip
+    assert not config_from_dict(recorded, "config.json").ddpg.clip_target
+
+
 def test_a_recipe_with_no_finished_trial_says_so_instead_of_nan(tmp_path):
     from rl.sweep import plan, read_spec, summarise
 

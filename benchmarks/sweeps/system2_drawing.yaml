@@ -6,7 +6,7 @@ name: system2_drawing
 base:
   beamline: beamlines/system2.yaml
   total_steps: 250000
-  ddpg: {goal_error: true}
+  ddpg: {goal_error: true, clip_target: true}
 grid:
   agent: [attention]
 seeds: [0, 1, 2]
