@@ -271,6 +271,11 @@ def header(raw: dict) -> str:
         )
     if size:
         lines.append("detector.readout.dof_slopes is an empirical size correction fitted to the data, not geometry.")
+    if c.get("apertures"):
+        lines.append(
+            "The mirrors' clear apertures and the sensor's size are fitted to where the data lost the beam "
+            "(calibration.apertures holds the drawing's)."
+        )
     lost = c.get("lost_threshold")
     if lost:
         lines.append(

@@ -4,11 +4,14 @@
     python -m optics_twin.calibrate report BEAMLINE --data FILE.npz [--split held-out|all]
     python -m optics_twin.calibrate size-readout CALIBRATED.yaml --data FILE.npz --out NEW.yaml
     python -m optics_twin.calibrate lost-threshold CALIBRATED.yaml --data FILE.npz --out NEW.yaml
+    python -m optics_twin.calibrate apertures CALIBRATED.yaml --data FILE.npz --out NEW.yaml [--shape m5=rectangle]
 
 ``fit`` is the default: ``python -m optics_twin.calibrate BEAMLINE --data ... --out ...`` (the form every
 calibrated file's ``calibration.command`` records) runs it. ``size-readout`` refits only the empirical size
 readout of a calibrated file, on the samples it was fitted on; ``lost-threshold`` fits the fraction of the
-beam below which its camera reports "beam lost" (``optics_twin.calibrate.lost_threshold``) on the same samples.
+beam below which its camera reports "beam lost" (``optics_twin.calibrate.lost_threshold``) on the same samples;
+``apertures`` fits every mirror's clear aperture and the sensor's size to where the data lost the beam, then
+that threshold (``optics_twin.calibrate.apertures``).
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from optics_twin import cli
 from optics_twin.beamline import load
@@ -36,6 +40,13 @@ from optics_twin.calibrate import (
     save,
     training_rows,
 )
+from optics_twin.calibrate.apertures import (
+    ApertureSettings,
+    fit_apertures,
+    with_apertures,
+    write_apertures,
+    write_provenance,
+)
 from optics_twin.calibrate.errors import error_summary, format_summary
 from optics_twin.calibrate.lost_threshold import fit_lost_threshold, with_lost_threshold, write_lost_threshold
 from optics_twin.checkpoint_io import atomic_write_text
@@ -50,7 +61,14 @@ def _groups(text: str) -> tuple[str, ...]:
     return groups
 
 
-COMMANDS = ("fit", "report", "size-readout", "lost-threshold")
+COMMANDS = ("fit", "report", "size-readout", "lost-threshold", "apertures")
+
+
+def _shape(text: str) -> tuple[str, str]:
+    name, _, shape = text.partition("=")
+    if not name or not shape:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected ELEMENT=circle or ELEMENT=rectangle")
+    return name, shape
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -127,6 +145,40 @@ def build_parser() -> argparse.ArgumentParser:
         default=0.02,
         help="largest fraction of the fitted samples with a spot that may be called lost (default: 0.02)",
     )
+    apertures = command(
+        "apertures",
+        "fit the mirrors' clear apertures and the sensor's size to where the data lost the beam, then the "
+        "camera's lost threshold",
+        _apertures,
+    )
+    apertures.add_argument("beamline", metavar="CALIBRATED", help="calibrated beamline YAML")
+    apertures.add_argument("--out", type=cli.output_file_of(".yaml", ".yml"), required=True, help="YAML to write")
+    apertures.add_argument(
+        "--shape",
+        type=_shape,
+        action="append",
+        default=[],
+        metavar="ELEMENT=SHAPE",
+        help="fit this element's aperture as a circle or a rectangle (default: the file's shape); repeatable",
+    )
+    apertures.add_argument(
+        "--rays", type=cli.at_least(16), default=ApertureSettings.rays, help="rays per sample in the fit"
+    )
+    apertures.add_argument(
+        "--steps", type=cli.positive_int, default=ApertureSettings.steps, help="optimiser steps of the fit"
+    )
+    apertures.add_argument(
+        "--fraction",
+        type=cli.fraction,
+        default=ApertureSettings.fraction,
+        help="the camera's threshold the losses are fitted under (a fraction of the rays); refitted afterwards",
+    )
+    apertures.add_argument(
+        "--max-false",
+        type=cli.fraction,
+        default=0.02,
+        help="as for lost-threshold: the false-alarm cap of the threshold refitted on the fitted apertures",
+    )
     return parser
 
 
@@ -189,6 +241,36 @@ def _lost_threshold(args, argv: list[str]) -> int:
         f"{100 * fit.caught_fitted:.1f} % of {fit.lost_fitted} fitted and {100 * fit.caught_held_out:.1f} % of "
         f"{fit.lost_held_out} held out; it calls {100 * fit.false_fitted:.1f} % / {100 * fit.false_held_out:.1f} % "
         "of those with a spot lost"
+    )
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _apertures(args, argv: list[str]) -> int:
+    beamline = load(args.beamline)
+    data = read_dataset(args.data, beamline, args.convention)
+    train, held = training_rows(beamline, data)
+    settings = ApertureSettings(rays=args.rays, steps=args.steps, fraction=args.fraction)
+    with tqdm(total=settings.steps, desc="fitting apertures", unit="step", leave=False) as bar:
+        fit = fit_apertures(beamline, data, train, dict(args.shape), settings, progress=lambda *_: bar.update())
+    fitted = with_apertures(beamline, fit.apertures)
+    threshold = fit_lost_threshold(fitted, data, train, held, args.max_false)
+    command = "python -m optics_twin.calibrate " + shlex.join(argv)
+    raw = write_apertures(beamline.spec.model_dump(mode="json", exclude_none=True, warnings=False), fit.apertures)
+    raw = write_lost_threshold(write_provenance(raw, fit, settings, command), threshold, command)
+    if len(held):
+        thresholded = with_lost_threshold(fitted, threshold.fraction)
+        summary = error_summary(*predict(thresholded, data.dofs[held]), data.states[held], data.valid[held])
+        raw["calibration"]["held_out"] = _rounded(summary)
+    save(raw, args.out)
+    print(f"apertures fitted in {fit.seconds:.0f} s (mm; drawing -> fitted):")
+    for name, drawn in fit.drawing.items():
+        print(f"  {name}: {drawn} -> {fit.apertures[name]}")
+    print(
+        f"beam lost below {threshold.fraction:.2f} of the rays: of the data's lost samples it catches "
+        f"{100 * threshold.caught_fitted:.1f} % of {threshold.lost_fitted} fitted and "
+        f"{100 * threshold.caught_held_out:.1f} % of {threshold.lost_held_out} held out; it calls "
+        f"{100 * threshold.false_fitted:.1f} % / {100 * threshold.false_held_out:.1f} % of those with a spot lost"
     )
     print(f"wrote {args.out}")
     return 0
