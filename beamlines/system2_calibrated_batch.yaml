@@ -2,9 +2,10 @@
 # from beamlines/system2.yaml (physics sha256 43708a587019)
 # to data/reference/system2_zemax.npz (sha256 4411847f6bec, absolute params),
 # rows 464-3185 of the data file only (one batch of measurements): 2376 samples fitted; fitted: poses, detector, surfaces, source, motion, readout (230 numbers).
-# Held-out (260 samples): mean WMAE 0.0259 mm (0.0312 without the size readout's dof_slopes); the drawing: 0.8108 mm.
+# Held-out (261 samples): mean WMAE 0.0276 mm (0.0284 without the size readout's dof_slopes); the drawing: 0.8108 mm.
 # detector.readout.dof_slopes is an empirical size correction fitted to the data, not geometry.
-# detector.min_arrived_fraction 0.83 is fitted: below it the camera reports the beam lost (held out: 1.0 of the data's losses caught, 0.0226 of its spots called lost).
+# The mirrors' clear apertures and the sensor's size are fitted to where the data lost the beam (calibration.apertures holds the drawing's).
+# detector.min_arrived_fraction 0.94 is fitted: below it the camera reports the beam lost (held out: 1.0 of the data's losses caught, 0.0188 of its spots called lost).
 # Units: lengths mm, angles degrees. See docs/calibration.md; the 'calibration' block is provenance.
 name: system2
 description: Fibre source, off-axis parabolic collimator, two plane and two cylindrical mirrors, camera.
@@ -39,8 +40,8 @@ elements:
   pose: {x: 0.0005615426481101468, y: 14.650620410485242, z: -0.4401151991156826, tilt_x: -19.962568281645463, tilt_y: -0.0005758433804786482,
     tilt_z: -2.7404609099726065e-14}
   aperture:
-    diameter: 12.7
-    center: [0.0, 0.0]
+    diameter: 12.587
+    center: [-0.4352, -1.2134]
   facing: +z
   adjust: {x: {range: [-2.0, 2.0]}, y: {range: [-2.0, 2.0]}, z: {range: [-2.0, 2.0]}, tilt_x: {range: [-0.1, 0.1]}, tilt_y: {
       range: [-0.1, 0.1]}, tilt_z: {range: [-0.1, 0.1]}}
@@ -57,8 +58,8 @@ elements:
   pose: {x: 0.002283138120372105, y: 36.25249366678784, z: 25.51252144633603, tilt_x: -20.035096310645844, tilt_y: 0.0015280324732238454,
     tilt_z: 1.6418312139502164e-14}
   aperture:
-    diameter: 12.7
-    center: [0.0, 0.0]
+    diameter: 12.8578
+    center: [0.6731, 0.7174]
   facing: -z
   adjust: {x: {range: [-2.0, 2.0]}, y: {range: [-2.0, 2.0]}, z: {range: [-2.0, 2.0]}, tilt_x: {range: [-0.1, 0.1]}, tilt_y: {
       range: [-0.1, 0.1]}, tilt_z: {range: [-0.1, 0.1]}}
@@ -76,7 +77,7 @@ elements:
     tilt_z: 0.016642260868531714}
   aperture:
     diameter: 25.4
-    center: [0.0, 0.0]
+    center: [-0.0, 0.0]
   facing: +z
   adjust: {x: {range: [-2.0, 2.0]}, y: {range: [-2.0, 2.0]}, z: {range: [-2.0, 2.0]}, tilt_x: {range: [-0.1, 0.1]}, tilt_y: {
       range: [-0.1, 0.1]}, tilt_z: {range: [-0.1, 0.1]}}
@@ -95,8 +96,9 @@ elements:
   pose: {x: -0.0008605187547176898, y: 241.88953356519417, z: -3.4396723940108984, tilt_x: 44.980749405772436, tilt_y: -0.006776011509263085,
     tilt_z: 0.030880595950645063}
   aperture:
-    diameter: 25.4
-    center: [0.0, 0.0]
+    width: 25.4
+    height: 25.3091
+    center: [0.0, 0.094]
   facing: +z
   adjust: {x: {range: [-2.0, 2.0]}, y: {range: [-2.0, 2.0]}, z: {range: [-2.0, 2.0]}, tilt_x: {range: [-0.1, 0.1]}, tilt_y: {
       range: [-0.1, 0.1]}, tilt_z: {range: [-0.1, 0.1]}}
@@ -115,10 +117,10 @@ detector:
   name: detector
   pose: {x: -0.00814805985729688, y: 241.7831626403408, z: 90.89483027691746, tilt_x: 0.00909950448276716, tilt_y: 0.025615212900147184,
     tilt_z: -0.045553459139936636}
-  width: 20.0
+  width: 19.8263
   height: 10.0
   pixels: [2000, 1000]
-  min_arrived_fraction: 0.83
+  min_arrived_fraction: 0.94
   readout:
     scale: [1.0, 1.0, 0.8107781012006378, 1.1070472283198736]
     offset: [0.0, 0.0, 0.09596354534233544, -0.017074114612502092]
@@ -200,22 +202,22 @@ calibration:
     size_offset: 0.02
   held_out:
     samples: 272
-    scored: 260
+    scored: 261
     mae:
-      cx: 0.014069
-      cy: 0.005863
-      a: 0.009043
-      b: 0.006907
-    wmae_mean: 0.025916
-    wmae_median: 0.006909
+      cx: 0.014162
+      cy: 0.006251
+      a: 0.009532
+      b: 0.007837
+    wmae_mean: 0.027575
+    wmae_median: 0.007064
     within:
-      '0.01': 0.692308
-      '0.05': 0.903846
-      '0.1': 0.930769
-    beam_arrival_agreement: 0.977941
+      '0.01': 0.670498
+      '0.05': 0.885057
+      '0.1': 0.931034
+    beam_arrival_agreement: 0.981618
     lost_in_data: 6
     lost_in_data_and_model: 6
-    lost_in_model_only: 6
+    lost_in_model_only: 5
   drawing_held_out:
     samples: 272
     scored: 263
@@ -260,22 +262,22 @@ calibration:
       after: 0.008831
     geometry_only_held_out:
       samples: 272
-      scored: 266
+      scored: 261
       mae:
-        cx: 0.016516
-        cy: 0.006341
-        a: 0.012214
-        b: 0.007513
-      wmae_mean: 0.031155
-      wmae_median: 0.008606
+        cx: 0.014162
+        cy: 0.006251
+        a: 0.010079
+        b: 0.008068
+      wmae_mean: 0.028353
+      wmae_median: 0.008369
       within:
-        '0.01': 0.597744
-        '0.05': 0.890977
-        '0.1': 0.917293
-      beam_arrival_agreement: 0.985294
+        '0.01': 0.624521
+        '0.05': 0.89272
+        '0.1': 0.931034
+      beam_arrival_agreement: 0.981618
       lost_in_data: 6
-      lost_in_data_and_model: 2
-      lost_in_model_only: 0
+      lost_in_data_and_model: 6
+      lost_in_model_only: 5
   not_determined_by_data:
   - pose.m1.x
   - pose.m1.y
@@ -511,16 +513,49 @@ calibration:
     m5.tilt_z: 0.0
   seconds: 184.3
   lost_threshold:
-    min_arrived_fraction: 0.83
+    min_arrived_fraction: 0.94
     max_false: 0.02
     fitted:
       lost: 74
-      caught: 0.8919
-      'false': 0.0194
+      caught: 0.9459
+      'false': 0.0189
     held_out:
       lost: 6
       caught: 1.0
-      'false': 0.0226
-    command: python -m optics_twin.calibrate lost-threshold runs/system2_batch_geometry.yaml --data data/reference/system2_zemax.npz
-      --out runs/system2_calibrated_batch.yaml --overwrite
+      'false': 0.0188
+    command: python -m optics_twin.calibrate apertures beamlines/system2_calibrated_batch.yaml --data data/reference/system2_zemax.npz
+      --out runs/system2_calibrated_batch.yaml --shape m5=rectangle
+    date: '2026-12-24'
+  apertures:
+    drawing:
+      m1:
+        diameter: 12.7
+        center: [0.0, 15.0]
+      m2:
+        diameter: 12.7
+        center: [0.0, 0.0]
+      m3:
+        diameter: 12.7
+        center: [0.0, 0.0]
+      m4:
+        diameter: 25.4
+        center: [0.0, 0.0]
+      m5:
+        width: 25.4
+        height: 25.4
+        center: [0.0, 0.0]
+      detector:
+        width: 20.0
+        height: 10.0
+    shapes:
+      m5: rectangle
+    settings:
+      rays: 1024
+      steps: 300
+      softness_mm: 0.05
+      fraction: 0.9
+    objective: 0.20342
+    seconds: 407.3
+    command: python -m optics_twin.calibrate apertures beamlines/system2_calibrated_batch.yaml --data data/reference/system2_zemax.npz
+      --out runs/system2_calibrated_batch.yaml --shape m5=rectangle
     date: '2026-12-24'

@@ -49,6 +49,7 @@ from optics_twin.calibrate.apertures import (
 )
 from optics_twin.calibrate.errors import error_summary, format_summary
 from optics_twin.calibrate.lost_threshold import fit_lost_threshold, with_lost_threshold, write_lost_threshold
+from optics_twin.calibrate.size_readout import without_slopes
 from optics_twin.checkpoint_io import atomic_write_text
 from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 
@@ -221,6 +222,20 @@ def _size_readout(args, argv: list[str]) -> int:
     return 0
 
 
+def rescore(raw: dict, changed, data, held: np.ndarray) -> None:
+    """The file's held-out figures (and its geometry-only ones, where it has a size readout) become those of
+    ``changed``, the beamline with its new camera or apertures."""
+    if not len(held):
+        return
+    c = raw["calibration"]
+    c["held_out"] = _rounded(error_summary(*predict(changed, data.dofs[held]), data.states[held], data.valid[held]))
+    if c.get("size_readout"):
+        geometry = predict(without_slopes(changed), data.dofs[held])
+        c["size_readout"]["geometry_only_held_out"] = _rounded(
+            error_summary(*geometry, data.states[held], data.valid[held])
+        )
+
+
 def _lost_threshold(args, argv: list[str]) -> int:
     beamline = load(args.beamline)
     data = read_dataset(args.data, beamline, args.convention)
@@ -231,10 +246,7 @@ def _lost_threshold(args, argv: list[str]) -> int:
         fit,
         "python -m optics_twin.calibrate " + shlex.join(argv),
     )
-    if len(held):  # the file's held-out figures are its camera's now
-        thresholded = with_lost_threshold(beamline, fit.fraction)
-        summary = error_summary(*predict(thresholded, data.dofs[held]), data.states[held], data.valid[held])
-        raw["calibration"]["held_out"] = _rounded(summary)
+    rescore(raw, with_lost_threshold(beamline, fit.fraction), data, held)
     save(raw, args.out)
     print(
         f"beam lost below {fit.fraction:.2f} of the rays: of the data's lost samples it catches "
@@ -258,10 +270,7 @@ def _apertures(args, argv: list[str]) -> int:
     command = "python -m optics_twin.calibrate " + shlex.join(argv)
     raw = write_apertures(beamline.spec.model_dump(mode="json", exclude_none=True, warnings=False), fit.apertures)
     raw = write_lost_threshold(write_provenance(raw, fit, settings, command), threshold, command)
-    if len(held):
-        thresholded = with_lost_threshold(fitted, threshold.fraction)
-        summary = error_summary(*predict(thresholded, data.dofs[held]), data.states[held], data.valid[held])
-        raw["calibration"]["held_out"] = _rounded(summary)
+    rescore(raw, with_lost_threshold(fitted, threshold.fraction), data, held)
     save(raw, args.out)
     print(f"apertures fitted in {fit.seconds:.0f} s (mm; drawing -> fitted):")
     for name, drawn in fit.drawing.items():
