@@ -14,7 +14,9 @@ with its empirical size readout and without it ("geometry only"). With ``--calib
 that calibrated file, not fitted again, and the others are fitted on the samples its calibration was
 (its recorded split); with ``--rows START:STOP`` everything uses only those rows of the file (one
 measurement batch: system2's file holds three, docs/experiments.md). The calibrated twin is also
-scored with its camera's lost threshold fitted on the same samples (``optics_twin.calibrate.lost_threshold``).
+scored with its camera's lost threshold fitted on the same samples (``optics_twin.calibrate.lost_threshold``)
+and, with ``--apertures`` (``--shape ELEMENT=SHAPE`` as for ``calibrate apertures``), at the largest N with its
+apertures fitted too (``optics_twin.calibrate.apertures``).
 Prints and writes ``table.md``/``table.csv`` (MAE per component, mean WMAE, fractions within 0.01/0.05/0.1
 mm, how many of the samples the data lost the model says lost, and how many of those with a spot),
 ``data_efficiency.png`` (held-out WMAE against N) and ``command.txt``. Also estimates an upper bound of
@@ -38,6 +40,7 @@ import optics_twin
 from benchmarks.polynomial_fits import linear_fit, quadratic_huber_fit, quadratic_ridge_fit
 from optics_twin import cli
 from optics_twin.calibrate import FitSettings, calibrate, predict, training_rows
+from optics_twin.calibrate.apertures import fit_apertures, with_apertures
 from optics_twin.calibrate.data import split
 from optics_twin.calibrate.errors import error_summary
 from optics_twin.calibrate.lost_threshold import fit_lost_threshold, with_lost_threshold
@@ -49,8 +52,9 @@ from optics_twin.surrogate import fit as fit_mlp
 
 POLYNOMIALS = {"linear": linear_fit, "quadratic, ridge": quadratic_ridge_fit, "quadratic, Huber": quadratic_huber_fit}
 LOST = "calibrated, lost threshold"
+APERTURES = "calibrated, apertures"
 MIN_LOST = 10  # the lost threshold is fitted only on rows holding at least this many of the data's losses
-MODELS = ("calibrated twin", LOST, "calibrated, geometry only", *POLYNOMIALS, "MLP (paper)")
+MODELS = ("calibrated twin", LOST, APERTURES, "calibrated, geometry only", *POLYNOMIALS, "MLP (paper)")
 
 
 def mlp_fit(beamline, dofs, states, valid, seed):
@@ -91,6 +95,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--holdout", type=float, default=0.1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--restarts", type=int, default=FitSettings.restarts)
+    parser.add_argument("--apertures", action="store_true", help="also fit the apertures, at the largest N")
+    parser.add_argument("--shape", type=cli.element_shape, action="append", default=[], metavar="ELEMENT=SHAPE")
     return parser
 
 
@@ -127,6 +133,13 @@ def main(argv=None) -> int:
         t = time.perf_counter()
         fit = fit_lost_threshold(twin, data, fitted_rows, held)
         score(LOST, len(fitted_rows), predict(with_lost_threshold(twin, fit.fraction), data.dofs[held]), 0.0)
+        rows[-1].update(seconds=round(time.perf_counter() - t, 1), min_arrived_fraction=fit.fraction)
+        if not args.apertures or len(fitted_rows) != sizes[-1]:
+            return
+        t = time.perf_counter()
+        cut = with_apertures(twin, fit_apertures(twin, data, fitted_rows, dict(args.shape)).apertures)
+        fit = fit_lost_threshold(cut, data, fitted_rows, held)
+        score(APERTURES, len(fitted_rows), predict(with_lost_threshold(cut, fit.fraction), data.dofs[held]), 0.0)
         rows[-1].update(seconds=round(time.perf_counter() - t, 1), min_arrived_fraction=fit.fraction)
 
     score("drawing", 0, predict(beamline, data.dofs[held]), 0.0)
@@ -239,7 +252,7 @@ def plot(path: Path, rows: list[dict], name: str, floor: float) -> None:
 
     fig = Figure(figsize=(6.5, 4))
     ax = fig.subplots()
-    styles = zip(MODELS, ("o-", "x-", "o:", "s--", "d--", "D-", "^:"), strict=True)
+    styles = zip(MODELS, ("o-", "x-", "*", "o:", "s--", "d--", "D-", "^:"), strict=True)
     for method, style in styles:
         points = sorted((r["samples"], r["wmae_mean"]) for r in rows if r["method"] == method)
         if not points:

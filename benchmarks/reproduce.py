@@ -225,7 +225,7 @@ TABLES: dict[str, Table] = {
         "calibration/system2_batch_b",
         "benchmarks.calibration_report",
         ("beamlines/system2.yaml", "data/reference/system2_zemax.npz", "--rows", "464:3186")
-        + ("--sizes", "50", "200", "1000", "all", "--restarts", "0"),
+        + ("--sizes", "50", "200", "1000", "all", "--restarts", "0", "--apertures", "--shape", "m5=rectangle"),
         ("beamlines/system2.yaml", "data/reference/system2_zemax.npz", "--rows", "464:3186", "--sizes", "25")
         + ("--restarts", "0"),
         "the same on rows 464-3185 of system2's file, its one consistent batch of Zemax samples (docs/experiments.md)",

@@ -149,6 +149,14 @@ def row_range(text: str) -> tuple[int, int]:
     return start, stop
 
 
+def element_shape(text: str) -> tuple[str, str]:
+    """``ELEMENT=SHAPE`` (an element's name and an aperture shape, checked where the beamline is known)."""
+    name, _, shape = text.partition("=")
+    if not name or not shape:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected ELEMENT=circle or ELEMENT=rectangle")
+    return name, shape
+
+
 def probability(text: str) -> float:
     """A probability in [0, 1]."""
     value = _number(text)

@@ -37,6 +37,10 @@ def drawing(m2: dict) -> dict:
 
 @pytest.fixture
 def measured(tmp_path):
+    return cut_samples(tmp_path)
+
+
+def cut_samples(tmp_path):
     """Samples of system1 whose m2 is smaller and off-centre, and a calibrated file of the drawing."""
     assert drawing(TRUE_M2)["elements"][2]["name"] == "m2"
     dofs, states, valid = samples_of(make_beamline(drawing(TRUE_M2)), 400, seed=5)

@@ -33,3 +33,18 @@ def test_report_on_one_batch_of_rows_splits_within_it(measured, tmp_path, capsys
     assert "--rows and --calibrated" in capsys.readouterr().err
     assert main([*argv[:4], "--rows", "100:5000"]) == 2  # past the file's 400 rows
     assert "not a range of rows" in capsys.readouterr().err
+
+
+def test_report_with_apertures_scores_the_twin_with_its_apertures_fitted(tmp_path):
+    from tests.test_apertures_fit import cut_samples
+
+    data, calibrated, _ = cut_samples(tmp_path)
+    out = tmp_path / "report"
+    argv = [str(calibrated), str(data), "--out", str(out), "--calibrated", str(calibrated), "--apertures"]
+    assert main(argv) == 0
+    rows = {r["method"]: r for r in csv.DictReader(open(out / "table.csv"))}
+
+    def right(row):  # share of the held-out losses called lost, less the share of spots called lost
+        return float(row["lost_said_lost"]) - float(row["spot_said_lost"])
+
+    assert right(rows["calibrated, apertures"]) > right(rows["calibrated, lost threshold"]) + 0.05

@@ -65,13 +65,6 @@ def _groups(text: str) -> tuple[str, ...]:
 COMMANDS = ("fit", "report", "size-readout", "lost-threshold", "apertures")
 
 
-def _shape(text: str) -> tuple[str, str]:
-    name, _, shape = text.partition("=")
-    if not name or not shape:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected ELEMENT=circle or ELEMENT=rectangle")
-    return name, shape
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser, one subcommand each with only its own options (also used by the docs tests
     to check every documented command; :func:`main` adds ``fit`` where no subcommand is named)."""
@@ -156,7 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     apertures.add_argument("--out", type=cli.output_file_of(".yaml", ".yml"), required=True, help="YAML to write")
     apertures.add_argument(
         "--shape",
-        type=_shape,
+        type=cli.element_shape,
         action="append",
         default=[],
         metavar="ELEMENT=SHAPE",
