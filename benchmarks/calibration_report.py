@@ -102,6 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    args.command_line = " ".join(sys.argv[1:] if argv is None else argv)  # as run, from a shell or a registry
     os.environ.setdefault("TQDM_DISABLE", "1")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -237,7 +238,7 @@ def write(out: Path, rows: list[dict], floor: np.ndarray, args, seconds: float, 
     ]
     (out / "table.md").write_text("\n".join(lines) + "\n")
     plot(out / "data_efficiency.png", rows, Path(args.beamline).stem, wmae_floor)
-    command = "python -m benchmarks.calibration_report " + " ".join(sys.argv[1:])
+    command = "python -m benchmarks.calibration_report " + args.command_line
     (out / "command.txt").write_text(f"{command}\n# {seconds:.0f} s on this machine\n")
     print((out / "table.md").read_text())
     print(f"wrote {out}/table.csv, table.md, data_efficiency.png, command.txt")
