@@ -72,6 +72,8 @@ def table1_in_the_mlp(system: str, agents: tuple[str, ...], what: str, sweep: st
     )
 
 
+DRAWING_SWEEP = "benchmarks/sweeps/system2_drawing.yaml"
+
 TABLES: dict[str, Table] = {
     "headline": Table(
         "headline",
@@ -113,6 +115,16 @@ TABLES: dict[str, Table] = {
         ),
         "the same for system2 (its Zemax-fitted MLP): the paper's three agents at 3 training seeds each",
         TABLE1_SWEEPS["system2"],
+    ),
+    "system2-drawing-agents": Table(
+        "system2_drawing_agents",
+        "rl.benchmark",
+        ("--beamline", "beamlines/system2.yaml", "--backend", "raytrace")
+        + ("--agents", *sweep_checkpoints(DRAWING_SWEEP, ("attention",)), "--pool-training-seeds", "--methods")
+        + ("--pairs", "500", "--seeds", "0", "--workers", "2"),
+        ("--beamline", "beamlines/system2.yaml", "--quick", "--methods", "model"),
+        "system2's attention agent on the drawing (system2_agent.pt's recipe) at training seeds 0, 1, 2",
+        sweep=DRAWING_SWEEP,
     ),
     "paper-table-system2": Table(
         "system2_raytrace",
