@@ -135,7 +135,9 @@ def main(argv=None) -> int:
         fit = fit_lost_threshold(twin, data, fitted_rows, held)
         score(LOST, len(fitted_rows), predict(with_lost_threshold(twin, fit.fraction), data.dofs[held]), 0.0)
         rows[-1].update(seconds=round(time.perf_counter() - t, 1), min_arrived_fraction=fit.fraction)
-        if not args.apertures or len(fitted_rows) != sizes[-1]:
+
+    def score_apertures(twin, fitted_rows):  # the same twin, its apertures and then its lost threshold fitted
+        if not args.apertures or len(fitted_rows) != sizes[-1] or (~data.valid[fitted_rows]).sum() < MIN_LOST:
             return
         t = time.perf_counter()
         cut = with_apertures(twin, fit_apertures(twin, data, fitted_rows, dict(args.shape)).apertures)
@@ -157,6 +159,7 @@ def main(argv=None) -> int:
             score("calibrated, geometry only", n, predict(without_slopes(calibrated), data.dofs[held]), 0.0)
             score("calibrated twin", n, predict(calibrated, data.dofs[held]), 0.0)
             score_lost_threshold(calibrated, rows_n)
+            score_apertures(calibrated, rows_n)
             continue
         t = time.perf_counter()
         result = calibrate(
@@ -177,6 +180,7 @@ def main(argv=None) -> int:
             print(f"{'calibrated, geometry only':>25} N={n:5d}: held-out mean WMAE {geometry['wmae_mean']:.4f} mm")
         score("calibrated twin", n, predict(result.beamline, data.dofs[held]), seconds)
         score_lost_threshold(result.beamline, rows_n)
+        score_apertures(result.beamline, rows_n)
     batch = slice(*args.rows) if args.rows else slice(None)
     floor = noise_floor(data.dofs[batch], data.states[batch], data.valid[batch], *beamline.dof_bounds)
     write(out, rows, floor, args, time.perf_counter() - started, len(held))

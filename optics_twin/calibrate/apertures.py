@@ -169,7 +169,6 @@ class ApertureModel(torch.nn.Module):
     def __init__(self, start: dict[str, dict], widths: PriorWidths):
         super().__init__()
         self.names = [n for n in start if n != "detector"]
-        self.start = start
         self.circle = [("diameter" in start[n]) for n in self.names]
         half = [
             [0.5 * start[n]["diameter"]] * 2 if c else [0.5 * start[n]["width"], 0.5 * start[n]["height"]]
@@ -245,8 +244,9 @@ def fit_apertures(
     if not lost.any() or lost.all():
         raise UsageError(f"{data.path}: the fitted rows need both lost samples and spots to fit apertures on")
     n_rays = beamline.n_rays
-    subset = np.random.default_rng(settings.seed).choice(n_rays, min(settings.rays, n_rays), replace=False)
-    rays = None if settings.rays >= n_rays else subset
+    rays = (
+        None if settings.rays >= n_rays else np.random.default_rng(settings.seed).choice(n_rays, settings.rays, False)
+    )
     began = time.perf_counter()
     hits = footprints(beamline, data.dofs[fitted], rays, settings.opened)
     model = ApertureModel(start, widths)
