@@ -43,7 +43,7 @@ from rl.aligners.policy import PolicyView
 from rl.baselines import METHODS, BaselineSettings, coverage_and_avg_k, run_method
 from rl.checkpoints import load_agent
 from rl.env import AlignmentTask
-from rl.evaluate import environment_label, evaluation_pairs, run_episodes
+from rl.evaluate import environment_label, evaluation_pairs, paper_goals, run_episodes
 from rl.parallel import map_cells, ray_available
 
 EPSILONS = (0.05, 0.1)
@@ -296,6 +296,13 @@ def build_parser() -> cli.Parser:
     )
     parser.add_argument("--paper-figures", default="data/reference/paper_table1.csv", help="the paper's Table 1 (CSV)")
     parser.add_argument(
+        "--paper-goals",
+        metavar="NPZ",
+        type=cli.existing_file,
+        help="targets drawn as the paper's code draws its goals: each state component uniform in the box of this "
+        "file's states (its samples, e.g. data/reference/system1_zemax.npz), not the spot of a configuration",
+    )
+    parser.add_argument(
         "--workers", type=cli.positive_int, default=1, help="cells at once, as Ray tasks on a local Ray ([scale] extra)"
     )
     parser.add_argument("--address", help="a running Ray cluster to spread the cells over ('auto', or HOST:PORT)")
@@ -405,6 +412,11 @@ def main(argv: list[str] | None = None) -> int:
         out.mkdir(parents=True, exist_ok=True)
         started = time.perf_counter()
         pairs_by_seed = {seed: evaluation_pairs(task, args.pairs, seed) for seed in args.seeds}
+        if args.paper_goals:
+            pairs_by_seed = {
+                seed: (*pairs[:2], paper_goals(task, args.paper_goals, args.pairs, seed))
+                for seed, pairs in pairs_by_seed.items()
+            }
         agent_labels = agent_row_labels(args.agents, label, args.pool_training_seeds)
         jobs = [(seed, name) for seed in args.seeds for name in [*args.agents, *args.methods]]
         cells = [
@@ -427,6 +439,8 @@ def main(argv: list[str] | None = None) -> int:
         seconds_per_episode={k: seconds[k] / episodes[k] for k in seconds},
     )
     title = f"{beamline.name}, {args.backend}" + (f" ({Path(args.surrogate).name})" if args.surrogate else "")
+    if args.paper_goals:
+        title += f", the paper's goals (the state box of {Path(args.paper_goals).name})"
     if args.perturb:
         title += f", perturbed by {Path(args.perturb).name} (machine seed {args.machine_seed})"
     paper = read_paper_figures(Path(args.paper_figures) if args.paper_figures else None, beamline.name)

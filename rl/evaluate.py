@@ -30,7 +30,8 @@ from optics_twin import cli
 from optics_twin.backends import make_backend
 from optics_twin.beamline import load as load_beamline
 from optics_twin.checkpoint_io import atomic_write
-from optics_twin.errors import CheckpointError, OpticsTwinError, UsageError, error_exit
+from optics_twin.errors import CheckpointError, DataError, OpticsTwinError, UsageError, error_exit
+from optics_twin.npz import load_arrays
 from rl.align import state_argument
 from rl.aligners.base import Aligner, EpisodeResult, run_aligner
 from rl.aligners.guard import guarded
@@ -50,6 +51,26 @@ def environment_label(backend: str, surrogate: str | None) -> str:
 def evaluation_pairs(task: AlignmentTask, episodes: int, seed: int):
     """The fixed set of (initial DOFs, initial states, target states) for a seed."""
     return task.initial(np.random.default_rng(seed), episodes, None)
+
+
+PAPER_GOALS_STREAM = 7  # the goals' own stream of a pair seed: the initial configurations stay those of the seed
+MIN_SEMI_AXIS = 1e-3  # mm: a target's a and b must be > 0 (a draw from the box's 0 is moved up to this)
+
+
+def paper_goals(task: AlignmentTask, reference: str | Path, episodes: int, seed: int) -> np.ndarray:
+    """Targets (episodes, 4) in mm drawn as the paper's code draws its goals (``BeamEnv.get_goal`` in
+    github.com/sygogo/alignment_beamlines_rl): four independent uniforms, one per state component, in the
+    box [min, max] of the reference samples' states, ``a`` and ``b`` from 0 where the lost rows' zeros are
+    in it. Many are no spot any configuration makes (benchmarks/paper_goals.py measures how many)."""
+    states = np.asarray(load_arrays(reference, ("state",))["state"], float)
+    if states.ndim != 2 or states.shape[1] != 4 or len(states) < 2 or not np.isfinite(states).all():
+        raise DataError(f"{reference}: 'state' must be finite (n, 4) spot states [cx, cy, a, b] in mm, n >= 2")
+    low, high = states.min(0), states.max(0)
+    if (low < task.state_low).any() or (high > task.state_high).any():
+        raise DataError(f"{reference}: its states reach past {task.backend.beamline.path}'s sensor")
+    goals = np.random.default_rng((seed, PAPER_GOALS_STREAM)).uniform(low, high, (episodes, 4))
+    goals[:, 2:] = np.maximum(goals[:, 2:], MIN_SEMI_AXIS)
+    return goals
 
 
 def run_episodes(agent, task: AlignmentTask, pairs, max_steps: int, epsilon: float, view=False):

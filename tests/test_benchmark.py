@@ -211,3 +211,29 @@ def test_training_seeds_pool_into_one_row_with_the_spread_over_checkpoints(tmp_p
     assert float(row["coverage_std"]) == 0.0  # ... so no spread over training seeds
     assert pooled[("GA", "0.05", "10")]["seeds"] == "2"  # baselines stay per pair seed
     assert "over their training seeds" in text
+
+
+def test_paper_goals_are_independent_uniforms_in_the_reference_state_box(tmp_path, capsys):
+    from scipy import stats
+
+    from rl.evaluate import paper_goals
+
+    reference = REPO / "data" / "reference" / "system1_zemax.npz"
+    states = np.load(reference)["state"]
+    low, high = states.min(0), states.max(0)
+    task = AlignmentTask(make_backend("raytrace", SYSTEM1))
+    goals = paper_goals(task, reference, 4000, seed=0)
+    assert np.array_equal(goals, paper_goals(task, reference, 4000, seed=0))
+    assert not np.array_equal(goals, paper_goals(task, reference, 4000, seed=1))
+    assert (goals >= np.maximum(low, [-np.inf, -np.inf, 1e-3, 1e-3]) - 1e-12).all() and (goals <= high).all()
+    for j in range(4):  # each component uniform over the whole box, the lost rows' zeros included for a, b
+        assert stats.kstest((goals[:, j] - low[j]) / (high[j] - low[j]), "uniform").pvalue > 1e-3
+    assert np.abs(np.corrcoef(goals.T)[np.triu_indices(4, 1)]).max() < 0.05  # no spot's a-b relation
+    # rl.benchmark draws its targets so, says so in the title, and refuses a box the sensor cannot hold
+    out = tmp_path / "paper_goals"
+    argv = ["--beamline", str(SYSTEM1), "--quick", "--methods", "DE", "--paper-goals", str(reference)]
+    assert benchmark_main([*argv, "--out", str(out)]) == 0
+    assert "the paper's goals (the state box of system1_zemax.npz)" in (out / "table.md").read_text()
+    wrong = REPO / "data" / "reference" / "system2_zemax.npz"  # its spots reach past system1's sensor
+    assert benchmark_main([*argv[:-1], str(wrong), "--out", str(tmp_path / "x")]) == 2
+    assert "system2_zemax.npz: its states reach past" in capsys.readouterr().err

@@ -1,0 +1,128 @@
+"""How many of the paper's own goals can be reached at all: a bound on any method's Table 1 coverage.
+
+    python -m benchmarks.paper_goals                       # both systems, about 5 minutes on one core
+
+The paper's published code (github.com/sygogo/alignment_beamlines_rl, ``src/searcher/BeamEnv.py``) draws
+an episode's goal as four independent uniforms, one per state component, in the box [min, max] of its
+samples' states (``a`` and ``b`` from 0, because the rows where the beam was lost are zeros), and adds each
+action to the DOFs without clipping them to their ranges. Our pairs (docs/benchmark.md) take the target as
+the spot of another configuration inside the ranges, so every one is reachable.
+
+For ``--goals`` of the paper's goals this prints the fraction within WMAE epsilon (mm) of the best state
+any DOF vector gives (Adam from ``--starts`` random starts on the network, the DOFs held inside ``spread``
+times their box about its centre), in two environments:
+
+* ``ours``: ``checkpoints/surrogates/<system>_zemax.pt``, which regresses only spots and calls the rest lost;
+* ``zeros regressed``: the paper's network and loss (``src/mock_system/SystemModel.py``: tanh 300-100-50, a
+  position and a size head, Huber on the raw states) fitted to every row of the shipped samples, the lost
+  rows' zeros included, the DOFs scaled to [-1, 1] by their box (the paper's scaling is not published).
+
+A method's coverage at epsilon cannot exceed the reachable fraction of its environment. Units: states and
+WMAE mm; DOFs mm and degrees.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from optics_twin import cli
+from optics_twin.surrogate import load as load_surrogate
+
+EPSILONS = (0.05, 0.1)
+SPREADS = (1.0, 3.0)
+REFERENCE = Path("data/reference")
+
+
+def paper_style_network(params: np.ndarray, states: np.ndarray, seed: int, epochs: int) -> nn.Module:
+    """The paper's mock-system MLP on DOFs scaled to [-1, 1] by their box, every row regressed (zeros too)."""
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    x = torch.tensor(params, dtype=torch.float32)
+    y = torch.tensor(states, dtype=torch.float32)
+    layers, width = [], params.shape[1]
+    for h in (300, 100, 50):
+        layers += [nn.Linear(width, h), nn.Tanh()]
+        width = h
+    net = nn.Sequential(*layers, nn.Linear(width, 4))
+    optimiser = torch.optim.Adam(net.parameters(), lr=1e-3)
+    huber = nn.functional.huber_loss
+    for _ in range(epochs):
+        order = torch.as_tensor(rng.permutation(len(x)))
+        for start in range(0, len(x), 64):
+            batch = order[start : start + 64]
+            out = net(x[batch])
+            loss = huber(out[:, :2], y[batch, :2]) + huber(out[:, 2:], y[batch, 2:])
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+    return net.requires_grad_(False)
+
+
+def least_wmae(state_of, n_dofs: int, goals: np.ndarray, spread: float, starts: int, seed: int) -> np.ndarray:
+    """Per goal, the least WMAE (mm) of ``state_of(u)`` over ``u`` in [-spread, spread]^n_dofs (scaled DOFs)."""
+    rng = np.random.default_rng(seed)
+    target = torch.tensor(goals, dtype=torch.float32).repeat_interleave(starts, 0)
+    u = torch.tensor(rng.uniform(-1, 1, (len(target), n_dofs)), dtype=torch.float32, requires_grad=True)
+    optimiser = torch.optim.Adam([u], lr=0.05)
+
+    def wmae() -> torch.Tensor:
+        error = (state_of(spread * torch.clamp(u, -1, 1)) - target).abs()
+        return error[:, :2].mean(-1) + 2 * error[:, 2:].mean(-1)
+
+    for step in range(400):
+        if step == 200:
+            optimiser.param_groups[0]["lr"] = 0.01
+        optimiser.zero_grad()
+        wmae().sum().backward()
+        optimiser.step()
+    with torch.no_grad():
+        return wmae().reshape(len(goals), starts).min(1).values.numpy()
+
+
+def ours(system: str):
+    """Our MLP of the paper's environment, as a function of DOFs scaled to [-1, 1] by its ranges."""
+    surrogate = load_surrogate(f"checkpoints/surrogates/{system}_zemax.pt")
+    surrogate.net.requires_grad_(False)
+
+    def state_of(u: torch.Tensor) -> torch.Tensor:
+        position, size, _ = surrogate.net(u)  # the regression heads, wherever the logit says lost
+        return torch.cat([position, size], -1) * surrogate._std + surrogate._mean
+
+    return state_of, len(surrogate.dof_names)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--systems", nargs="+", default=["system1", "system2"], choices=["system1", "system2"])
+    parser.add_argument("--goals", type=cli.int_range(1, 100_000), default=500, help="paper goals per system")
+    parser.add_argument("--starts", type=cli.int_range(1, 1000), default=32, help="optimiser starts per goal")
+    parser.add_argument("--epochs", type=cli.int_range(1, 10_000), default=400, help="epochs of the paper-style fit")
+    parser.add_argument("--seed", type=cli.seed, default=0, help="seed of the goals, starts and fit")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    print("| system | environment | DOF box | " + " | ".join(f"reachable, eps {e}" for e in EPSILONS) + " | median |")
+    print("|---|---|---|" + "---|" * (len(EPSILONS) + 1))
+    for system in args.systems:
+        data = np.load(REFERENCE / f"{system}_zemax.npz")
+        params, states = data["params"], data["state"]
+        goals = np.random.default_rng(args.seed).uniform(states.min(0), states.max(0), (args.goals, 4))
+        low, high = params.min(0), params.max(0)
+        scaled = (params - low) / (high - low) * 2 - 1
+        models = {"ours": ours(system), "zeros regressed": (None, params.shape[1])}
+        for name, (state_of, n_dofs) in models.items():
+            if state_of is None:
+                state_of = paper_style_network(scaled, states, args.seed, args.epochs)
+            for spread in SPREADS:
+                best = least_wmae(state_of, n_dofs, goals, spread, args.starts, args.seed)
+                cells = " | ".join(f"{np.mean(best <= e):.3f}" for e in EPSILONS)
+                print(f"| {system} | {name} | x{spread:g} | {cells} | {np.median(best):.4f} |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
