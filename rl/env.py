@@ -75,6 +75,17 @@ def _lost_flags(info: Any, shape: tuple) -> np.ndarray:
     return np.array([bool(i.get("beam_lost", False)) for i in np.ravel(info)], bool).reshape(shape)
 
 
+MIN_SEMI_AXIS = 1e-3  # mm: a target's a and b must be > 0 (a box goal drawn from the box's 0 is moved up to it)
+
+
+def box_goals(rng: np.random.Generator, low: np.ndarray, high: np.ndarray, n: int) -> np.ndarray:
+    """``n`` targets (n, 4) mm as the paper's code draws its goals (``BeamEnv.get_goal`` in
+    github.com/sygogo/alignment_beamlines_rl): cx, cy, a, b each uniform, independently, in [low, high]."""
+    goals = rng.uniform(low, high, (n, 4))
+    goals[:, 2:] = np.maximum(goals[:, 2:], MIN_SEMI_AXIS)
+    return goals
+
+
 class AlignmentTask:
     """The task's rules, written once for a batch of N environments (numpy in and out)."""
 
@@ -112,6 +123,8 @@ class AlignmentTask:
                 _check_number("start_window", value, low=0.0, strict=True)
         self.start_window = None if start_window is None else np.asarray(start_window, float)
         self.last_flux: np.ndarray | None = None  # the last measurement's flux (0-1) where the backend gives one
+        # (low, high) states, mm: targets drawn as the paper's code draws its goals (rl.evaluate.paper_goal_box)
+        self.goal_box: tuple[np.ndarray, np.ndarray] | None = None
 
     # --- rules ----------------------------------------------------------------------------------
     def reward(self, achieved, desired, lost) -> np.ndarray:
@@ -196,6 +209,8 @@ class AlignmentTask:
             targets, valid = self.measure(t_dofs)
             if not valid.all():
                 raise UsageError("options['target_dofs']: the beam does not reach the detector there")
+        elif self.goal_box is not None:
+            targets = box_goals(rng, *self.goal_box, n)
         else:
             targets = self.draw_valid(rng, n)[1]
         return dofs, states, targets

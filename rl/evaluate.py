@@ -37,7 +37,7 @@ from rl.aligners.base import Aligner, EpisodeResult, run_aligner
 from rl.aligners.guard import guarded
 from rl.aligners.policy import PolicyAligner, PolicyView
 from rl.baselines import coverage_and_avg_k
-from rl.env import AlignmentTask
+from rl.env import AlignmentTask, box_goals
 from rl.tolerance import Tolerance
 
 EvaluationResult = EpisodeResult  # the name the rest of the code and the tests know
@@ -54,23 +54,26 @@ def evaluation_pairs(task: AlignmentTask, episodes: int, seed: int):
 
 
 PAPER_GOALS_STREAM = 7  # the goals' own stream of a pair seed: the initial configurations stay those of the seed
-MIN_SEMI_AXIS = 1e-3  # mm: a target's a and b must be > 0 (a draw from the box's 0 is moved up to this)
 
 
-def paper_goals(task: AlignmentTask, reference: str | Path, episodes: int, seed: int) -> np.ndarray:
-    """Targets (episodes, 4) in mm drawn as the paper's code draws its goals (``BeamEnv.get_goal`` in
-    github.com/sygogo/alignment_beamlines_rl): four independent uniforms, one per state component, in the
-    box [min, max] of the reference samples' states, ``a`` and ``b`` from 0 where the lost rows' zeros are
-    in it. Many are no spot any configuration makes (benchmarks/paper_goals.py measures how many)."""
+def paper_goal_box(task: AlignmentTask, reference: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """The box [min, max] (mm) of a dataset's spot states, where the paper's code draws its goals: ``a`` and
+    ``b`` from 0 where its lost rows' zeros are in it. Many such goals are no spot any configuration makes
+    (benchmarks/paper_goals.py measures how many)."""
     states = np.asarray(load_arrays(reference, ("state",))["state"], float)
     if states.ndim != 2 or states.shape[1] != 4 or len(states) < 2 or not np.isfinite(states).all():
         raise DataError(f"{reference}: 'state' must be finite (n, 4) spot states [cx, cy, a, b] in mm, n >= 2")
     low, high = states.min(0), states.max(0)
     if (low < task.state_low).any() or (high > task.state_high).any():
         raise DataError(f"{reference}: its states reach past {task.backend.beamline.path}'s sensor")
-    goals = np.random.default_rng((seed, PAPER_GOALS_STREAM)).uniform(low, high, (episodes, 4))
-    goals[:, 2:] = np.maximum(goals[:, 2:], MIN_SEMI_AXIS)
-    return goals
+    return low, high
+
+
+def paper_goals(task: AlignmentTask, reference: str | Path, episodes: int, seed: int) -> np.ndarray:
+    """A seed's targets (episodes, 4) mm drawn as the paper's code draws its goals (:func:`rl.env.box_goals`
+    in :func:`paper_goal_box`), from their own stream of the seed."""
+    rng = np.random.default_rng((seed, PAPER_GOALS_STREAM))
+    return box_goals(rng, *paper_goal_box(task, reference), episodes)
 
 
 def run_episodes(agent, task: AlignmentTask, pairs, max_steps: int, epsilon: float, view=False):
@@ -118,7 +121,8 @@ def score_checkpoints(
     beamline YAML), every policy's moves pass a sensor guard with that model (rl.aligners.guard), as
     ``rl.transfer matrix --guard`` does; ``fallback``: one that falls back on the model-based aligner where
     it would hold the policy still. ``workers`` / ``address``: the cells (checkpoint x pair seed) as Ray
-    tasks (:func:`rl.parallel.map_cells`), the same rows as serially."""
+    tasks (:func:`rl.parallel.map_cells`), the same rows as serially. Checkpoints trained on the paper's goals
+    (``rl.train --paper-goals``) are scored on targets drawn so (:func:`paper_goals`)."""
     from rl.checkpoints import load_agent
     from rl.parallel import map_cells
 
@@ -129,12 +133,19 @@ def score_checkpoints(
     config = loaded[0][1]["config"]
     machine = (config["backend"], config["beamline"], config.get("surrogate"))
     task = AlignmentTask(make_backend(*machine))
+    goals = {saved["config"].get("paper_goals") for _, saved in loaded}  # agents trained on the paper's goals
+    if len(goals) > 1:
+        raise CheckpointError(f"{checkpoints}: some were trained on the paper's goals (--paper-goals), some not")
+    reference = goals.pop()
+
+    def held_out(seed: int):  # a seed's pairs, their targets drawn as the checkpoints' were in training
+        drawn = evaluation_pairs(task, pairs, seed)
+        return (*drawn[:2], paper_goals(task, reference, pairs, seed)) if reference else drawn
+
     if guard:
         load_beamline(guard)
     cells = [
-        (machine, path, seed, evaluation_pairs(task, pairs, seed), max_steps, guard, fallback)
-        for seed in pair_seeds
-        for path in checkpoints
+        (machine, path, seed, held_out(seed), max_steps, guard, fallback) for seed in pair_seeds for path in checkpoints
     ]
     return map_cells(score_cell, cells, workers, address), task.backend.beamline.name
 

@@ -41,7 +41,7 @@ from rl import checkpoints, run_folder
 from rl.agents import ACTORS, DDPG, DDPGConfig, HindsightBuffer
 from rl.aligners.policy import PolicyView
 from rl.env import AlignmentTask, BeamlineAlignVector
-from rl.evaluate import evaluation_pairs, run_episodes
+from rl.evaluate import evaluation_pairs, paper_goal_box, run_episodes
 from rl.learning_curves import plot_learning_curve
 
 
@@ -86,6 +86,13 @@ class TrainConfig:
         "the sensor's edge does not end the episode; starts, targets and evaluation stay on the file's camera",
         cli.float_range(0, 100, low_open=True),
         default=1.0,
+    )
+    paper_goals: str | None = option(
+        "draw every target (training episodes and the selection pairs) as the paper's code does: cx, cy, a, b "
+        "each uniform in the box of this dataset's states (NPZ, e.g. data/reference/system1_zemax.npz), not "
+        "the spot of a configuration (docs/benchmark.md)",
+        cli.existing_file,
+        default=None,
     )
     her_ratio: float = option(
         "fraction of sampled transitions relabelled with a future goal", cli.probability, default=0.8
@@ -231,6 +238,8 @@ class Training:
             self.task = AlignmentTask(
                 make_backend("raytrace", self.beamline), epsilon=config.epsilon, max_steps=config.max_steps
             )
+        if config.paper_goals:
+            self.task.goal_box = self.envs.task.goal_box = paper_goal_box(self.task, config.paper_goals)
         n_dofs = self.task.n_dofs
         self.view = PolicyView.of(asdict(config))
         state_dim = self.view.state_dim(n_dofs)

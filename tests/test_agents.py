@@ -7,10 +7,13 @@ import numpy as np
 import pytest
 import torch
 
+from optics_twin.backends import make_backend
+from optics_twin.errors import CheckpointError
 from rl.agents import DDPG, DDPGConfig, HindsightBuffer
 from rl.agents.ddpg import soft_update
 from rl.agents.networks import AttentionActor, MLPActor, NoAttentionActor
-from rl.env import BeamlineAlign
+from rl.env import AlignmentTask, BeamlineAlign
+from rl.evaluate import evaluation_pairs
 from tests.conftest import REPO, SYSTEM1, committed, tiny_train_config
 
 
@@ -371,3 +374,47 @@ def test_learning_rates_anneal_linearly_from_the_given_step_to_the_fraction_at_t
     args = ["--beamline", str(SYSTEM1), "--run-dir", str(tmp_path / "r2"), "--total-steps", "320"]
     assert main([*args, "--lr-anneal-from", "320"]) == 2
     assert "--lr-anneal-from 320: must be before --total-steps 320" in capsys.readouterr().err
+
+
+def test_a_run_with_paper_goals_trains_and_selects_on_the_papers_box_goals(tmp_path):
+    """--paper-goals: every episode's target and every selection pair's is a box goal (independent uniforms
+    in the dataset's state box), not a spot: the a-b pairing of real spots is gone."""
+    from rl.train import Training
+
+    reference = REPO / "data" / "reference" / "system1_zemax.npz"
+    states = np.load(reference)["state"]
+    low, high = states.min(0), states.max(0)
+    config = tiny_train_config(tmp_path / "run", paper_goals=str(reference), eval_episodes=400, num_envs=400)
+    config.backend, config.surrogate = "surrogate", str(REPO / "checkpoints" / "surrogates" / "system1_zemax.pt")
+    run = Training(config, tmp_path / "run", None)
+    run.envs.reset(seed=0)
+    for targets in (run.eval_pairs[2], run.envs._targets):
+        assert (targets >= np.maximum(low, [-np.inf, -np.inf, 1e-3, 1e-3]) - 1e-12).all() and (targets <= high).all()
+        assert abs(np.corrcoef(targets[:, 2], targets[:, 3])[0, 1]) < 0.15  # a spot's a and b go together
+        assert (targets[:, 2] < 0.03).mean() > 0.05  # no spot of the data is that small; a box goal can be
+    spots = evaluation_pairs(AlignmentTask(run.task.backend), 400, 0)[2]
+    assert (spots[:, 2] < 0.03).mean() == 0.0
+
+
+def test_checkpoints_trained_on_the_papers_goals_are_scored_on_them(tmp_path, monkeypatch):
+    import rl.parallel
+    from rl.evaluate import paper_goals, score_checkpoints
+    from rl.train import train
+
+    reference = str(REPO / "data" / "reference" / "system1_zemax.npz")
+    surrogate = {"backend": "surrogate", "surrogate": str(REPO / "checkpoints" / "surrogates" / "system1_zemax.pt")}
+    paths = []
+    for name, goals in (("spots", None), ("box", reference)):
+        config = tiny_train_config(tmp_path / name, paper_goals=goals, **surrogate)
+        paths.append(str(train(config) / "best.pt"))
+    with pytest.raises(CheckpointError, match="some were trained on the paper's goals"):
+        score_checkpoints(paths, [0], 50, 10)
+    cells = []
+    monkeypatch.setattr(rl.parallel, "map_cells", lambda function, given, *_: cells.extend(given) or [])
+    score_checkpoints(paths[1:], [3], 50, 10)
+    score_checkpoints(paths[:1], [3], 50, 10)
+    task = AlignmentTask(make_backend("surrogate", SYSTEM1, surrogate["surrogate"]))
+    (box_pairs, spot_pairs) = (cell[3] for cell in cells)
+    assert np.array_equal(box_pairs[2], paper_goals(task, reference, 50, 3))
+    assert np.array_equal(spot_pairs[2], evaluation_pairs(task, 50, 3)[2])
+    assert np.array_equal(box_pairs[0], spot_pairs[0])  # the same starts
