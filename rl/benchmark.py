@@ -105,9 +105,11 @@ def agent_curves(checkpoint: str, task: AlignmentTask, pairs, max_k: int, enviro
 
 def agent_label(saved: dict, environment: str) -> str:
     """An agent's row name: its kind, and what it trained on where that is not ``environment``
-    (environment_label), so that rows stay distinct."""
+    (environment_label; the paper's goals too, ``rl.train --paper-goals``), so that rows stay distinct."""
     label = AGENT_LABELS.get(saved["agent_kind"], saved["agent_kind"])
     trained_on = environment_label(saved["config"]["backend"], saved["config"].get("surrogate"))
+    if saved["config"].get("paper_goals"):
+        trained_on += ", the paper's goals"
     return label if trained_on == environment else f"{label} [trained on {trained_on}]"
 
 

@@ -103,6 +103,10 @@ def test_agent_rows_say_when_the_agent_learnt_on_another_environment():
     assert list(measurements) == [1, 2, 3, 4, 5, 6]
     label, *_ = agent_curves(str(checkpoint), task, pairs, 5, "raytrace")
     assert label == "Ours (action attention)"
+    from rl.benchmark import agent_label
+
+    saved = {"agent_kind": "attention", "config": {"backend": "raytrace", "paper_goals": "x.npz"}}
+    assert agent_label(saved, "raytrace") == "Ours (action attention) [trained on raytrace, the paper's goals]"
 
 
 def test_turbo_goes_on_when_xopt_finds_no_candidate(easy_pairs, monkeypatch):
