@@ -40,9 +40,9 @@ class Table:
     out_flag: str | None = "--out"  # None: the module takes its folder otherwise (in args), or prints
     stdout_to: str | None = None  # file in the output folder that receives what the module prints
     notes: tuple[str, ...] = field(default_factory=tuple)
-    # a sweep spec whose trials make the table's agents (their checkpoints are too many to ship): the full
-    # command runs it first (``rl.sweep`` resumes, so finished trials are not trained again); --quick does not
-    sweep: str | None = None
+    # sweep specs whose trials make the table's agents (their checkpoints are too many to ship): the full
+    # command runs them first (``rl.sweep`` resumes, so finished trials are not trained again); --quick does not
+    sweeps: tuple[str, ...] = ()
 
 
 TABLE1_SWEEPS = {system: f"benchmarks/sweeps/table1_{system}_mlp.yaml" for system in ("system1", "system2")}
@@ -55,24 +55,30 @@ def sweep_checkpoints(spec: str, agents: tuple[str, ...], seeds: tuple[int, ...]
     return tuple(f"runs/sweeps/{name}/trials/agent={a}-seed{s}/best.pt" for a in agents for s in seeds)
 
 
-def table1_in_the_mlp(system: str, agents: tuple[str, ...], what: str, sweep: str) -> Table:
+def table1_in_the_mlp(
+    system: str, agents: tuple[str, ...], what: str, sweeps: tuple[str, ...], paper_goals: bool = False
+) -> Table:
     """The paper's Table 1 methods on ``system``'s Zemax-fitted MLP: 500 pairs x 3 pair seeds, BO on 30; the
-    agents trained there by ``sweep`` pooled by training seed (``--pool-training-seeds``)."""
-    machine = ("--beamline", f"beamlines/{system}.yaml", "--backend", "surrogate")
+    agents trained there by ``sweeps`` pooled by training seed (``--pool-training-seeds``); ``paper_goals``:
+    the targets drawn as the paper's code draws its goals (``rl.benchmark --paper-goals``)."""
+    machine: tuple[str, ...] = ("--beamline", f"beamlines/{system}.yaml", "--backend", "surrogate")
     machine += ("--surrogate", f"checkpoints/surrogates/{system}_zemax.pt")
+    if paper_goals:
+        machine += ("--paper-goals", f"data/reference/{system}_zemax.npz")
     return Table(
-        f"table1_{system}_mlp",
+        f"table1_{system}_mlp" + ("_paper_goals" if paper_goals else ""),
         "rl.benchmark",
         machine
         + ("--agents", *agents, "--pool-training-seeds", "--methods", "DE", "GA", "PSO", "BO")
         + ("--pairs", "500", "--seeds", "0", "1", "2", "--slow-pairs", "30", "--workers", "2"),
         (*machine, "--quick", "--methods", "PSO"),
         what,
-        sweep=sweep,
+        sweeps=sweeps,
     )
 
 
 DRAWING_SWEEP = "benchmarks/sweeps/system2_drawing.yaml"
+PAPER_GOALS_SWEEP = "benchmarks/sweeps/table1_system1_mlp_paper_goals.yaml"
 
 TABLES: dict[str, Table] = {
     "headline": Table(
@@ -105,7 +111,7 @@ TABLES: dict[str, Table] = {
         "system1",
         (*sweep_checkpoints(TABLE1_SWEEPS["system1"], ("attention", "no-attention", "ddpg")), *PAPER_RECIPE),
         "the paper's Table 1 on its own environment (system1's Zemax-fitted MLP): 3 training seeds x 500 pairs x 3",
-        TABLE1_SWEEPS["system1"],
+        (TABLE1_SWEEPS["system1"],),
     ),
     "table1-system2-mlp": table1_in_the_mlp(
         "system2",
@@ -114,7 +120,25 @@ TABLES: dict[str, Table] = {
             f"{AGENTS}/system2_agent.pt",
         ),
         "the same for system2 (its Zemax-fitted MLP): the paper's three agents at 3 training seeds each",
-        TABLE1_SWEEPS["system2"],
+        (TABLE1_SWEEPS["system2"],),
+    ),
+    "table1-system1-mlp-paper-goals": table1_in_the_mlp(
+        "system1",
+        (
+            *sweep_checkpoints(TABLE1_SWEEPS["system1"], ("attention", "no-attention", "ddpg")),
+            *sweep_checkpoints(PAPER_GOALS_SWEEP, ("attention",)),
+        ),
+        "the same table, its targets drawn as the paper's code draws them (each state component uniform in a box), "
+        "and the attention agent trained on such targets",
+        (TABLE1_SWEEPS["system1"], PAPER_GOALS_SWEEP),
+        paper_goals=True,
+    ),
+    "table1-system2-mlp-paper-goals": table1_in_the_mlp(
+        "system2",
+        sweep_checkpoints(TABLE1_SWEEPS["system2"], ("attention", "no-attention", "ddpg")),
+        "the same for system2",
+        (TABLE1_SWEEPS["system2"],),
+        paper_goals=True,
     ),
     "system2-drawing-agents": Table(
         "system2_drawing_agents",
@@ -124,7 +148,7 @@ TABLES: dict[str, Table] = {
         + ("--pairs", "500", "--seeds", "0", "--workers", "2"),
         ("--beamline", "beamlines/system2.yaml", "--quick", "--methods", "model"),
         "system2's attention agent on the drawing (system2_agent.pt's recipe) at training seeds 0, 1, 2",
-        sweep=DRAWING_SWEEP,
+        sweeps=(DRAWING_SWEEP,),
     ),
     "paper-table-system2": Table(
         "system2_raytrace",
@@ -322,16 +346,16 @@ def main(argv: list[str] | None = None) -> int:
     module, command_args = command(args.name, args.quick, out)
     if out.is_dir() and "--overwrite" in importlib.import_module(module).build_parser()._option_string_actions:
         command_args = [*command_args, "--overwrite"]  # regenerating a table is what this command is for
-    if table.sweep and not args.quick:
-        print(f"first: python -m rl.sweep {table.sweep}")
+    for sweep in table.sweeps if not args.quick else ():
+        print(f"first: python -m rl.sweep {sweep}")
     print(f"python -m {module} " + " ".join(repr(a) if " " in a else a for a in command_args))
     for note in table.notes:
         print(f"note: {note}")
     if args.dry_run:
         return 0
     started = time.perf_counter()
-    if table.sweep and not args.quick:
-        code = importlib.import_module("rl.sweep").main([table.sweep])
+    for sweep in table.sweeps if not args.quick else ():
+        code = importlib.import_module("rl.sweep").main([sweep])
         if code != 0:
             return code
     run = importlib.import_module(module).main
