@@ -43,7 +43,7 @@ from rl.aligners.policy import PolicyView
 from rl.baselines import METHODS, BaselineSettings, coverage_and_avg_k, run_method
 from rl.checkpoints import load_agent
 from rl.env import AlignmentTask
-from rl.evaluate import environment_label, evaluation_pairs, paper_goals, run_episodes
+from rl.evaluate import environment_label, evaluation_pairs, run_episodes
 from rl.parallel import map_cells, ray_available
 
 EPSILONS = (0.05, 0.1)
@@ -413,12 +413,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         out.mkdir(parents=True, exist_ok=True)
         started = time.perf_counter()
-        pairs_by_seed = {seed: evaluation_pairs(task, args.pairs, seed) for seed in args.seeds}
-        if args.paper_goals:
-            pairs_by_seed = {
-                seed: (*pairs[:2], paper_goals(task, args.paper_goals, args.pairs, seed))
-                for seed, pairs in pairs_by_seed.items()
-            }
+        pairs_by_seed = {seed: evaluation_pairs(task, args.pairs, seed, args.paper_goals) for seed in args.seeds}
         agent_labels = agent_row_labels(args.agents, label, args.pool_training_seeds)
         jobs = [(seed, name) for seed in args.seeds for name in [*args.agents, *args.methods]]
         cells = [

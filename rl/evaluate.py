@@ -48,9 +48,13 @@ def environment_label(backend: str, surrogate: str | None) -> str:
     return Path(surrogate).stem if backend == "surrogate" and surrogate else backend
 
 
-def evaluation_pairs(task: AlignmentTask, episodes: int, seed: int):
-    """The fixed set of (initial DOFs, initial states, target states) for a seed."""
-    return task.initial(np.random.default_rng(seed), episodes, None)
+def evaluation_pairs(task: AlignmentTask, episodes: int, seed: int, paper_goals_from: str | Path | None = None):
+    """The fixed set of (initial DOFs, initial states, target states) for a seed; with ``paper_goals_from`` (a
+    dataset, NPZ) the targets drawn as the paper's code draws its goals (:func:`paper_goals`), the starts kept."""
+    pairs = task.initial(np.random.default_rng(seed), episodes, None)
+    if paper_goals_from is None:
+        return pairs
+    return (*pairs[:2], paper_goals(task, paper_goals_from, episodes, seed))
 
 
 PAPER_GOALS_STREAM = 7  # the goals' own stream of a pair seed: the initial configurations stay those of the seed
@@ -136,16 +140,13 @@ def score_checkpoints(
     goals = {saved["config"].get("paper_goals") for _, saved in loaded}  # agents trained on the paper's goals
     if len(goals) > 1:
         raise CheckpointError(f"{checkpoints}: some were trained on the paper's goals (--paper-goals), some not")
-    reference = goals.pop()
-
-    def held_out(seed: int):  # a seed's pairs, their targets drawn as the checkpoints' were in training
-        drawn = evaluation_pairs(task, pairs, seed)
-        return (*drawn[:2], paper_goals(task, reference, pairs, seed)) if reference else drawn
-
+    reference = goals.pop()  # the targets drawn as the checkpoints' were in training
     if guard:
         load_beamline(guard)
     cells = [
-        (machine, path, seed, held_out(seed), max_steps, guard, fallback) for seed in pair_seeds for path in checkpoints
+        (machine, path, seed, evaluation_pairs(task, pairs, seed, reference), max_steps, guard, fallback)
+        for seed in pair_seeds
+        for path in checkpoints
     ]
     return map_cells(score_cell, cells, workers, address), task.backend.beamline.name
 
