@@ -41,7 +41,7 @@ from optics_twin.extras import require_baselines
 from optics_twin.randomize import PerturbedBackend, RandomizationSpec
 from rl.aligners.policy import PolicyView
 from rl.baselines import METHODS, BaselineSettings, coverage_and_avg_k, run_method
-from rl.checkpoints import load_agent
+from rl.checkpoints import load_agent, trained_travel
 from rl.env import AlignmentTask
 from rl.evaluate import environment_label, evaluation_pairs, run_episodes
 from rl.parallel import map_cells, ray_available
@@ -97,6 +97,7 @@ def agent_curves(checkpoint: str, task: AlignmentTask, pairs, max_k: int, enviro
     """Best-so-far WMAE per pair for one agent; ``environment`` is the benchmark's (environment_label)."""
     agent, saved = load_agent(checkpoint)
     check_same_beamline(task.backend.beamline, saved, "agent")
+    task = task.with_travel(trained_travel(saved))
     with torch.no_grad():
         result = run_episodes(agent, task, pairs, max_k, 1e-12, PolicyView.of(saved["config"]))
     best = np.minimum.accumulate(result.history, axis=1)
@@ -110,6 +111,8 @@ def agent_label(saved: dict, environment: str) -> str:
     trained_on = environment_label(saved["config"]["backend"], saved["config"].get("surrogate"))
     if saved["config"].get("paper_goals"):
         trained_on += ", the paper's goals"
+    if trained_travel(saved) != 1.0:
+        trained_on += f", moves to {trained_travel(saved):g}x the ranges"
     return label if trained_on == environment else f"{label} [trained on {trained_on}]"
 
 

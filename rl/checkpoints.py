@@ -116,6 +116,12 @@ def load_agent(path: str | Path, device="cpu") -> tuple[DDPG, dict]:
     return agent, saved
 
 
+def trained_travel(saved: dict) -> float:
+    """The motors' travel (a multiple of the DOF ranges) an agent checkpoint was trained with (``rl.train
+    --travel``; 1 for runs before it): rl.evaluate, rl.benchmark and the sweeps' scores move it so."""
+    return float(saved["config"].get("travel", 1.0))
+
+
 def saved_path(path: str | None, checkpoint: str | Path, what: str) -> str | None:
     """A file a checkpoint names (its beamline, its surrogate), as a path that exists from here.
 

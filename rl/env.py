@@ -15,11 +15,12 @@ Spaces (all float32, finite):
   State bounds are the detector's: cx in [-w/2, w/2], cy in [-h/2, h/2], a in [0, w], b in [0, h]
   (a 2-sigma half-width of hits on a sensor of width w cannot exceed w).
 * action: Box [-1, 1]^D. Action ``u`` moves DOF j by ``u_j * step_j`` (mm or degrees; ``step`` from
-  the YAML, default half the range's width, as the paper's
-  actions of up to 1 mm and 1 degree); positions are clipped to the DOF ranges and ``info["clipped"]`` says
-  which DOFs hit a limit. ``info["flux"]``: the fraction of launched rays on the sensor (0-1) where
-  the backend traces rays (NaN for a surrogate), for slits and apertures; the observation keeps the
-  paper's four numbers.
+  the YAML, default half the range's width, as the paper's actions of up to 1 mm and 1 degree);
+  positions are clipped to the motors' travel, the DOF ranges (or ``travel`` times them about their
+  centres: the paper's code adds its moves unbounded), ``info["clipped"]`` says which DOFs hit a limit,
+  and the observation's positions run over [-travel, travel]. ``info["flux"]``: the fraction of
+  launched rays on the sensor (0-1) where the backend traces rays (NaN for a surrogate), for slits and
+  apertures; the observation keeps the paper's four numbers.
 
 Reward: ``-WMAE(achieved, desired)`` with WMAE = mean(|dcx|, |dcy|) + beta * mean(|da|, |db|), beta = 2
 (the paper's eq. 3), in mm. Termination: WMAE <= epsilon (default 0.05 mm; ``info["is_success"]``), or
@@ -34,6 +35,7 @@ arrives; options ``initial_dofs`` (D,), ``target_dofs`` (D,) or ``target_state``
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import gymnasium as gym
@@ -98,8 +100,10 @@ class AlignmentTask:
         lost_penalty: float | None = None,
         start_window: tuple[float, float] | None = None,
         tolerance=None,
+        travel: float = 1.0,
     ):
         _check_number("epsilon", epsilon, low=0.0, strict=True)
+        _check_number("travel", travel, low=1.0)
         self.tolerance = tolerance  # an rl.tolerance.Tolerance, required beside epsilon where given
         _check_number("beta", beta, low=0.0)
         if lost_penalty is not None:  # a penalty: rewards are never positive, which the critic's clip relies on
@@ -112,6 +116,10 @@ class AlignmentTask:
         beamline = backend.beamline
         self.low, self.high = beamline.dof_bounds
         self.steps_per_action = beamline.dof_steps
+        # the motors' limits: the ranges, or travel times them about their centres (starts stay in the ranges)
+        self.travel = float(travel)
+        centre, half = (self.low + self.high) / 2, (self.high - self.low) / 2
+        self.move_low, self.move_high = centre - self.travel * half, centre + self.travel * half
         self.epsilon, self.beta, self.max_steps = float(epsilon), float(beta), int(max_steps)
         w, h = beamline.detector.width, beamline.detector.height
         self.lost_penalty = float(-(w + h) if lost_penalty is None else lost_penalty)
@@ -215,8 +223,17 @@ class AlignmentTask:
             targets = self.draw_valid(rng, n)[1]
         return dofs, states, targets
 
+    def with_travel(self, travel: float) -> AlignmentTask:
+        """The same task (backend, rules, goals) with the motors' travel ``travel`` times the DOF ranges."""
+        _check_number("travel", travel, low=1.0)
+        task = copy.copy(self)
+        centre, half = (self.low + self.high) / 2, (self.high - self.low) / 2
+        task.travel, task.move_low, task.move_high = float(travel), centre - travel * half, centre + travel * half
+        return task
+
     def move(self, dofs: np.ndarray, actions: np.ndarray):
-        """Apply actions in [-1, 1]: new DOFs (clipped to the ranges) and which DOFs were clipped.
+        """Apply actions in [-1, 1]: new DOFs (clipped to the motors' travel, ``move_low`` to ``move_high``:
+        the ranges unless ``travel`` > 1) and which DOFs were clipped.
 
         Raises ValueError for actions of the wrong shape or with NaN or inf (they would otherwise put
         NaN in every later observation)."""
@@ -227,7 +244,7 @@ class AlignmentTask:
             raise ValueError("actions must be finite numbers in [-1, 1] (got NaN or inf)")
         actions = np.clip(actions, -1.0, 1.0)
         wanted = dofs + actions * self.steps_per_action
-        moved = np.clip(wanted, self.low, self.high)
+        moved = np.clip(wanted, self.move_low, self.move_high)
         return moved, moved != wanted
 
 
@@ -248,6 +265,8 @@ class BeamlineAlign(gym.Env):
             on the real sensor but do not end when the spot strays past its edge.
         tolerance: an :class:`rl.tolerance.Tolerance` (or its text, ``"cx=0.002,a=10%"``) also required for
             success, per quantity; the reward stays the paper's.
+        travel: the motors' limits as a multiple (>= 1) of each DOF range about its centre (default 1: moves
+            stop at the ranges; initial configurations and reachable targets are drawn in the ranges either way).
     """
 
     metadata = {"render_modes": []}
@@ -265,6 +284,7 @@ class BeamlineAlign(gym.Env):
         device: str | None = None,
         start_window: tuple[float, float] | None = None,
         tolerance=None,
+        travel: float = 1.0,
     ):
         if isinstance(backend, str):
             options = {"n_rays": n_rays, "device": device} if backend == "raytrace" else {"device": device}
@@ -273,7 +293,7 @@ class BeamlineAlign(gym.Env):
             from rl.tolerance import Tolerance
 
             tolerance = Tolerance.parse(tolerance)
-        self.task = AlignmentTask(backend, epsilon, beta, max_steps, lost_penalty, start_window, tolerance)
+        self.task = AlignmentTask(backend, epsilon, beta, max_steps, lost_penalty, start_window, tolerance, travel)
         self.beamline = backend.beamline
         self.dof_names = self.beamline.dof_names
         self.observation_space, self.action_space = _spaces(self.task)
@@ -435,8 +455,9 @@ class BeamlineAlignVector(VectorEnv):
 
 def _spaces(task: AlignmentTask):
     goal = spaces.Box(task.state_low, task.state_high, dtype=np.float32)
-    obs_low = np.concatenate([task.state_low, -np.ones(task.n_dofs, np.float32)])
-    obs_high = np.concatenate([task.state_high, np.ones(task.n_dofs, np.float32)])
+    positions = np.full(task.n_dofs, task.travel, np.float32)  # scaled over the ranges: [-travel, travel]
+    obs_low = np.concatenate([task.state_low, -positions])
+    obs_high = np.concatenate([task.state_high, positions])
     observation = spaces.Dict(
         {
             "observation": spaces.Box(obs_low, obs_high, dtype=np.float32),

@@ -153,10 +153,10 @@ def score_checkpoints(
 
 def score_cell(machine: tuple, path: str, seed: int, episodes, max_steps: int, guard: str | None, fallback: bool):
     """One checkpoint on one pair seed's episodes (see :func:`score_checkpoints`), from plain values."""
-    from rl.checkpoints import load_agent
+    from rl.checkpoints import load_agent, trained_travel
 
     agent, saved = load_agent(path)
-    task = AlignmentTask(make_backend(*machine))
+    task = AlignmentTask(make_backend(*machine), travel=trained_travel(saved))
     aligner: Aligner = PolicyAligner(agent, PolicyView.of(saved["config"]))
     if guard:
         aligner = guarded(aligner, load_beamline(guard), fallback=fallback)
@@ -217,7 +217,7 @@ def default_episodes_file(checkpoint: Path, suffix: str) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from rl.checkpoints import check_agent_beamline, load_agent, saved_path
+    from rl.checkpoints import check_agent_beamline, load_agent, saved_path, trained_travel
 
     args = build_parser().parse_args(argv)
     try:
@@ -230,7 +230,9 @@ def main(argv: list[str] | None = None) -> int:
         beamline = args.beamline or saved_path(config["beamline"], args.checkpoint, "beamline")
         backend = make_backend(backend_name, str(beamline), surrogate)
         check_agent_beamline(backend.beamline, saved, args.checkpoint, args.allow_other_beamline)
-        task = AlignmentTask(backend, epsilon=args.epsilon, max_steps=args.max_steps, tolerance=args.tolerance)
+        task = AlignmentTask(
+            backend, args.epsilon, max_steps=args.max_steps, tolerance=args.tolerance, travel=trained_travel(saved)
+        )
         with torch.no_grad():
             result = run_episodes(
                 agent,

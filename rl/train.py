@@ -94,6 +94,13 @@ class TrainConfig:
         cli.existing_file,
         default=None,
     )
+    travel: float = option(
+        "the motors' travel as a multiple of each DOF range about its centre (>= 1): moves stop there, not at "
+        "the ranges (the paper's code adds its moves unbounded); starts stay in the ranges; rl.evaluate and "
+        "rl.benchmark move the agent so, rl.align and rl.transfer keep a machine's ranges",
+        cli.float_range(1, 100),
+        default=1.0,
+    )
     her_ratio: float = option(
         "fraction of sampled transitions relabelled with a future goal", cli.probability, default=0.8
     )
@@ -230,13 +237,17 @@ class Training:
             epsilon=config.epsilon,
             max_steps=config.max_steps,
             device=config.device,
+            travel=config.travel,
             **(on_the_real_camera(camera) if camera else {}),
         )
         self.task, self.beamline = self.envs.task, self.envs.beamline
         if config.randomize or camera:  # evaluate on the file's machine, seen through the file's camera
             self.beamline = load(config.beamline) if camera else self.beamline
             self.task = AlignmentTask(
-                make_backend("raytrace", self.beamline), epsilon=config.epsilon, max_steps=config.max_steps
+                make_backend("raytrace", self.beamline),
+                epsilon=config.epsilon,
+                max_steps=config.max_steps,
+                travel=config.travel,
             )
         if config.paper_goals:
             self.task.goal_box = self.envs.task.goal_box = paper_goal_box(self.task, config.paper_goals)

@@ -418,3 +418,32 @@ def test_checkpoints_trained_on_the_papers_goals_are_scored_on_them(tmp_path, mo
     assert np.array_equal(box_pairs[2], paper_goals(task, reference, 50, 3))
     assert np.array_equal(spot_pairs[2], evaluation_pairs(task, 50, 3)[2])
     assert np.array_equal(box_pairs[0], spot_pairs[0])  # the same starts
+
+
+def test_a_run_with_a_wider_travel_trains_and_is_scored_with_it(tmp_path, monkeypatch):
+    """--travel 3: the training envs and the selection task move to 3x the ranges, the checkpoint records
+    it, and rl.evaluate's scoring, rl.benchmark's agent cell and its row label move the agent so too."""
+    import rl.evaluate
+    from rl.benchmark import agent_curves, agent_label
+    from rl.evaluate import score_cell
+    from rl.train import Training, train
+
+    surrogate = {"backend": "surrogate", "surrogate": str(REPO / "checkpoints" / "surrogates" / "system1_zemax.pt")}
+    config = tiny_train_config(tmp_path / "run", travel=3.0, **surrogate)
+    run = Training(config, tmp_path / "run", None)
+    assert run.task.travel == run.envs.task.travel == 3.0
+    best = train(config) / "best.pt"
+    saved = torch.load(best, weights_only=False)
+    assert saved["config"]["travel"] == 3.0
+    assert agent_label(saved, "surrogate system1_zemax.pt").endswith("moves to 3x the ranges]")
+
+    seen = []
+    real = rl.evaluate.run_aligner
+    monkeypatch.setattr(rl.evaluate, "run_aligner", lambda a, task, *x: seen.append(task.travel) or real(a, task, *x))
+    machine = ("surrogate", str(SYSTEM1), surrogate["surrogate"])
+    task = AlignmentTask(make_backend(*machine))
+    pairs = evaluation_pairs(task, 20, 0)
+    score_cell(machine, str(best), 0, pairs, 5, None, False)
+    _, wmae_best, _ = agent_curves(str(best), task, pairs, 5, "surrogate system1_zemax.pt")
+    assert seen == [3.0, 3.0] and task.travel == 1.0  # the benchmark's own task (the baselines') unchanged
+    assert wmae_best.shape == (20, 6)

@@ -138,6 +138,31 @@ def test_moves_are_clipped_to_the_ranges_and_reported(env):
     assert info["dofs"][1] == pytest.approx(env.beamline.dof_steps[1])
 
 
+def test_travel_widens_the_motors_limits_about_the_centres_not_the_starts():
+    """travel 3: a DOF at its range's top moves one step further and stops at centre + 3 half-widths; the
+    observation's positions reach +-3 inside the observation space; starts are still drawn in the ranges."""
+    wide = BeamlineAlign(beamline=str(SYSTEM1), travel=3.0)
+    low, high = wide.beamline.dof_bounds
+    centre, half = (low + high) / 2, (high - low) / 2
+    start = centre.copy()
+    start[0] = high[0]
+    wide.reset(seed=0, options={"initial_dofs": start})
+    action = np.zeros(12, np.float32)
+    action[0] = 1.0
+    _, _, _, _, info = wide.step(action)
+    assert not info["clipped"][0] and info["dofs"][0] == pytest.approx(high[0] + wide.beamline.dof_steps[0])
+    for _ in range(3):
+        obs, _, _, _, info = wide.step(action)
+    assert not info["beam_lost"] and info["clipped"][0]  # m1.x at +3 mm still hits system1's sensor
+    assert info["dofs"][0] == pytest.approx(centre[0] + 3 * half[0])
+    assert obs["observation"][4] == pytest.approx(3.0) and wide.observation_space.contains(obs)
+    rng = np.random.default_rng(1)
+    dofs, _ = wide.task.draw_valid(rng, 200)
+    assert ((dofs >= low) & (dofs <= high)).all()
+    with pytest.raises(ValueError, match="travel must be >= 1"):
+        BeamlineAlign(beamline=str(SYSTEM1), travel=0.5)
+
+
 def test_env_pickles_and_continues_identically(env):
     env.reset(seed=5)
     copy = pickle.loads(pickle.dumps(env))
