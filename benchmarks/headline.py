@@ -35,7 +35,7 @@ from tqdm import tqdm
 from optics_twin.errors import OpticsTwinError, error_exit
 from optics_twin.extras import require_baselines
 from rl.baselines import BaselineSettings, coverage_and_avg_k, run_method
-from rl.evaluate import evaluation_pairs
+from rl.evaluate import evaluation_pairs, sample_sd
 from rl.transfer import Paths, columns, evaluate_agent, evaluate_model
 
 MAX_K = 10
@@ -114,7 +114,7 @@ def markdown(rows: list[dict], paper: dict) -> str:
                 for eps in EPSILONS:
                     cover = np.array([r[f"coverage_eps{eps}_k{MAX_K}"] for r in mine])
                     avg_k = np.mean([r[f"avg_k_eps{eps}_k{MAX_K}"] for r in mine])
-                    spread = f" ± {cover.std(ddof=1):.3f}" if len(cover) > 1 else ""
+                    spread = f" ± {sample_sd(cover):.3f}" if len(cover) > 1 else ""
                     parts.append(f"{cover.mean():.3f}{spread} / {avg_k:.2f}")
                 cells.append(" · ".join(parts))
             theirs = [paper.get((system, PAPER[method], eps)) for eps in EPSILONS] if method in PAPER else []

@@ -23,7 +23,7 @@ from optics_twin import cli
 from optics_twin.errors import OpticsTwinError, error_exit
 from rl.aligners.guard import check_guard_options
 from rl.benchmark import AGENT_LABELS, paper_name, read_paper_figures
-from rl.evaluate import HELD_OUT_EPSILONS, score_checkpoints
+from rl.evaluate import HELD_OUT_EPSILONS, sample_sd, score_checkpoints
 
 EPSILONS = HELD_OUT_EPSILONS
 
@@ -32,7 +32,7 @@ def spread(values: list[float]) -> str:
     """``mean ± sample std`` (just the value for one)."""
     if len(values) == 1:
         return f"{values[0]:.3f}"
-    return f"{np.mean(values):.3f} ± {np.std(values, ddof=1):.3f}"
+    return f"{np.mean(values):.3f} ± {sample_sd(values):.3f}"
 
 
 def markdown(rows: list[dict], paper: dict, max_steps: int) -> str:

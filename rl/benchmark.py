@@ -43,7 +43,7 @@ from rl.aligners.policy import PolicyView
 from rl.baselines import METHODS, BaselineSettings, coverage_and_avg_k, run_method
 from rl.checkpoints import load_agent, trained_travel
 from rl.env import AlignmentTask
-from rl.evaluate import environment_label, evaluation_pairs, run_episodes
+from rl.evaluate import environment_label, evaluation_pairs, run_episodes, sample_sd
 from rl.parallel import map_cells, ray_available
 
 EPSILONS = (0.05, 0.1)
@@ -136,9 +136,9 @@ def summarise(curves: dict, max_ks=MAX_KS, epsilons=EPSILONS, seconds_per_episod
                         "epsilon": epsilon,
                         "max_k": max_k,
                         "coverage": values[:, 0].mean(),
-                        "coverage_std": values[:, 0].std(),
+                        "coverage_std": sample_sd(values[:, 0]),
                         "avg_k": values[:, 1].mean(),
-                        "avg_k_std": values[:, 1].std(),
+                        "avg_k_std": sample_sd(values[:, 1]),
                         "avg_measurements": values[:, 2].mean(),
                         "measurements_per_success": spent / successes if successes else float("inf"),
                         "seconds_per_episode": seconds_per_episode.get(method, float("nan")),
@@ -171,7 +171,7 @@ def markdown_table(rows: list[dict], paper: dict, title: str, pooled: bool = Fal
     columns = [(e, k) for e in EPSILONS for k in max_ks]
     header = "| method | " + " | ".join(f"eps {e}, max(k) {k}" for e, k in columns) + " |"
     # one seed has no spread to print: "±0.000" beside the paper's 500 x 3 would read as a measured one
-    what = "mean ± std over seeds" if max(int(r["seeds"]) for r in rows) > 1 else "one seed, no spread"
+    what = "mean ± sample std over seeds" if max(int(r["seeds"]) for r in rows) > 1 else "one seed, no spread"
     if pooled:
         what += " (agents: over their training seeds, each on every seed's pairs; the rest: over pair seeds)"
     lines = [

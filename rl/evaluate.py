@@ -110,6 +110,12 @@ def write_episodes(path: str | Path, result: EvaluationResult) -> None:
 HELD_OUT_EPSILONS = (0.1, 0.05)
 
 
+def sample_sd(values) -> float:
+    """The spread over seeds every table prints: the sample standard deviation (ddof 1; NaN for one value)."""
+    values = np.asarray(values, float)
+    return float(values.std(ddof=1)) if len(values) > 1 else float("nan")
+
+
 def score_checkpoints(
     checkpoints: list[str],
     pair_seeds: list[int],

@@ -45,7 +45,7 @@ from optics_twin import cli
 from optics_twin.checkpoint_io import atomic_write_rows, atomic_write_text
 from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from optics_twin.schema import read_yaml
-from rl.evaluate import HELD_OUT_EPSILONS
+from rl.evaluate import HELD_OUT_EPSILONS, sample_sd
 from rl.learning_curves import plot_sweep_curves
 
 MAX_TRIALS = 1000
@@ -220,7 +220,7 @@ def summarise(spec: SweepSpec, trials: list[Trial], out: Path) -> list[dict]:
         for key in [f"{m}_{e}" for e in HELD_OUT_EPSILONS for m in ("coverage", "avg_k", "beam_lost")]:
             values = np.array([d[key] for d in done], float)
             row[key] = float(values.mean()) if len(values) else float("nan")
-            row[f"{key}_std"] = float(values.std(ddof=1)) if len(values) > 1 else float("nan")
+            row[f"{key}_std"] = sample_sd(values)
         rows.append(row)
     e = spec.evaluate
     header = " | ".join(f"eps {eps}: coverage / avg(k) / beam lost" for eps in HELD_OUT_EPSILONS)

@@ -163,7 +163,7 @@ def test_a_one_seed_table_prints_no_spread_and_a_three_seed_one_does():
     one = markdown_table(summarise({"OURS": [run()]}), {}, "one")
     three = markdown_table(summarise({"OURS": [run(), run(), run()]}), {}, "three")
     assert "±" not in one and "one seed, no spread" in one
-    assert three.count("±") >= 4 and "mean ± std over seeds" in three
+    assert three.count("±") >= 4 and "mean ± sample std over seeds" in three
 
 
 @pytest.mark.slow
