@@ -133,7 +133,7 @@ def saved_path(path: str | None, checkpoint: str | Path, what: str) -> str | Non
     for parent in Path(checkpoint).resolve().parents:
         if parent.name == "checkpoints" and (parent.parent / path).is_file():
             return str(parent.parent / path)
-    option = "--beamline" if what == "beamline" else "--surrogate"
+    option = {"beamline": "--beamline", "paper goals": "--paper-goals"}.get(what, "--surrogate")
     raise CheckpointError(
         f"{checkpoint}: its {what} {path} is not there from {Path.cwd()} (run from the repository it was trained in, "
         f"or pass {option})"

@@ -5,7 +5,9 @@
     python -m rl.evaluate CHECKPOINT --json --out episodes.csv
 
 A fixed, seeded set of ``--episodes`` (initial configuration, target state) pairs is drawn exactly as
-the environment's reset draws them (both with the beam on the sensor). All episodes run together as one
+the environment's reset draws them (both with the beam on the sensor; the pairs rl.benchmark and rl.sweep
+score at that seed); an agent trained on the paper's goals (``rl.train --paper-goals``) gets targets drawn
+so, and one trained with ``--travel`` moves with it. All episodes run together as one
 batch: at every step the deterministic policy (no exploration noise) moves all DOFs, one batched
 backend call gives the new states. An episode succeeds at the first step k <= max-steps whose WMAE to
 the target is <= epsilon (k = 0 if the initial state already is); losing the beam ends it unsuccessfully.
@@ -203,6 +205,12 @@ def build_parser() -> cli.Parser:
         "--target", type=state_argument, help="one target state cx,cy,a,b (mm) for every episode (default: drawn)"
     )
     parser.add_argument(
+        "--paper-goals",
+        type=cli.existing_file,
+        help="draw the targets as the paper's code draws its goals, in this dataset's state box (NPZ; default: the "
+        "checkpoint's, for an agent trained with rl.train --paper-goals; else the spot of a configuration)",
+    )
+    parser.add_argument(
         "--allow-other-beamline",
         action="store_true",
         help="evaluate on a beamline whose physics differs from the checkpoint's (same DOFs): a warning, not an error",
@@ -239,15 +247,16 @@ def main(argv: list[str] | None = None) -> int:
         task = AlignmentTask(
             backend, args.epsilon, max_steps=args.max_steps, tolerance=args.tolerance, travel=trained_travel(saved)
         )
+        goals = args.paper_goals or saved_path(config.get("paper_goals"), args.checkpoint, "paper goals")
+        if args.target is not None:
+            pairs = task.initial(np.random.default_rng(args.seed), args.episodes, {"target_state": args.target})
+        else:  # a seed's pairs as rl.benchmark and the sweeps draw them
+            pairs = evaluation_pairs(task, args.episodes, args.seed, goals)
         with torch.no_grad():
             result = run_episodes(
                 agent,
                 task,
-                task.initial(
-                    np.random.default_rng(args.seed),
-                    args.episodes,
-                    {"target_state": args.target} if args.target is not None else None,
-                ),
+                pairs,
                 args.max_steps,
                 args.epsilon,
                 PolicyView.of(config),
@@ -267,6 +276,7 @@ def main(argv: list[str] | None = None) -> int:
         "max_steps": args.max_steps,
         "seed": args.seed,
         "backend": backend_name,
+        "targets": "given" if args.target is not None else "the paper's goals" if goals else "spots",
         "episodes_file": str(out),
     }
     if args.json:

@@ -447,3 +447,36 @@ def test_a_run_with_a_wider_travel_trains_and_is_scored_with_it(tmp_path, monkey
     _, wmae_best, _ = agent_curves(str(best), task, pairs, 5, "surrogate system1_zemax.pt")
     assert seen == [3.0, 3.0] and task.travel == 1.0  # the benchmark's own task (the baselines') unchanged
     assert wmae_best.shape == (20, 6)
+
+
+def test_evaluate_cli_scores_a_paper_goals_checkpoint_on_the_papers_goals(tmp_path, capsys):
+    """rl.evaluate CKPT of an agent trained with --paper-goals: the targets are the seed's box goals (the
+    per-episode file's final WMAE is that of those pairs), said in the JSON; --target overrides them."""
+    import json
+
+    from rl.evaluate import main, paper_goals, run_episodes
+
+    reference = str(REPO / "data" / "reference" / "system1_zemax.npz")
+    surrogate = str(REPO / "checkpoints" / "surrogates" / "system1_zemax.pt")
+    config = tiny_train_config(tmp_path / "box", paper_goals=reference, backend="surrogate", surrogate=surrogate)
+    from rl.train import train
+
+    best = str(train(config) / "best.pt")
+    capsys.readouterr()
+    out = tmp_path / "episodes.csv"
+    assert main([best, "--episodes", "30", "--seed", "4", "--json", "--out", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["targets"] == "the paper's goals"
+    task = AlignmentTask(make_backend("surrogate", SYSTEM1, surrogate))
+    pairs = evaluation_pairs(task, 30, 4, reference)
+    assert np.array_equal(pairs[2], paper_goals(task, reference, 30, 4))
+    from rl.aligners.policy import PolicyView
+    from rl.checkpoints import load_agent
+
+    agent, saved = load_agent(best)
+    with torch.no_grad():
+        expected = run_episodes(agent, task, pairs, 10, 0.05, PolicyView.of(saved["config"]))
+    rows = [line.split(",") for line in out.read_text().splitlines()[1:]]
+    assert np.allclose([float(r[3]) for r in rows], expected.final_wmae, atol=1e-6)
+    assert main([best, "--episodes", "5", "--target", "0,0,0.5,0.5", "--json", "--out", str(tmp_path / "t.csv")]) == 0
+    assert json.loads(capsys.readouterr().out)["targets"] == "given"
