@@ -13,6 +13,8 @@ any DOF vector gives (Adam from ``--starts`` random starts on the network, the D
 times their box about its centre), in two environments:
 
 * ``ours``: ``checkpoints/surrogates/<system>_zemax.pt``, which regresses only spots and calls the rest lost;
+  its row gives the fraction reached by the regression heads and, in brackets, by a start whose end its
+  "beam arrives" head accepts (what an episode in it can reach: elsewhere the beam is lost);
 * ``zeros regressed``: the paper's network and loss (``src/mock_system/SystemModel.py``: tanh 300-100-50, a
   position and a size head, Huber on the raw states) fitted to every row of the shipped samples, the lost
   rows' zeros included, the DOFs scaled to [-1, 1] by their box (the paper's scaling is not published).
@@ -32,14 +34,16 @@ from torch import nn
 
 from optics_twin import cli
 from optics_twin.surrogate import load as load_surrogate
+from rl.env import box_goals
 
 EPSILONS = (0.05, 0.1)
 SPREADS = (1.0, 3.0)
 REFERENCE = Path("data/reference")
 
 
-def paper_style_network(params: np.ndarray, states: np.ndarray, seed: int, epochs: int) -> nn.Module:
-    """The paper's mock-system MLP on DOFs scaled to [-1, 1] by their box, every row regressed (zeros too)."""
+def paper_style_network(params: np.ndarray, states: np.ndarray, seed: int, epochs: int):
+    """The paper's mock-system MLP on DOFs scaled to [-1, 1] by their box, every row regressed (zeros too), as
+    ``state_of``: scaled DOFs -> (states, beam arrives: always, this network has no "lost")."""
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     x = torch.tensor(params, dtype=torch.float32)
@@ -60,18 +64,20 @@ def paper_style_network(params: np.ndarray, states: np.ndarray, seed: int, epoch
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
-    return net.requires_grad_(False)
+    net.requires_grad_(False)
+    return lambda u: (net(u), torch.ones(len(u), dtype=torch.bool))  # the paper's network has no "lost"
 
 
-def least_wmae(state_of, n_dofs: int, goals: np.ndarray, spread: float, starts: int, seed: int) -> np.ndarray:
-    """Per goal, the least WMAE (mm) of ``state_of(u)`` over ``u`` in [-spread, spread]^n_dofs (scaled DOFs)."""
+def least_wmae(state_of, n_dofs: int, goals: np.ndarray, spread: float, starts: int, seed: int):
+    """Per goal, the least WMAE (mm) of ``state_of(u)`` over ``u`` in [-spread, spread]^n_dofs (scaled DOFs), and
+    the least over the starts whose end the network says the beam reaches (``state_of`` gives both)."""
     rng = np.random.default_rng(seed)
     target = torch.tensor(goals, dtype=torch.float32).repeat_interleave(starts, 0)
     u = torch.tensor(rng.uniform(-1, 1, (len(target), n_dofs)), dtype=torch.float32, requires_grad=True)
     optimiser = torch.optim.Adam([u], lr=0.05)
 
     def wmae() -> torch.Tensor:
-        error = (state_of(spread * torch.clamp(u, -1, 1)) - target).abs()
+        error = (state_of(spread * torch.clamp(u, -1, 1))[0] - target).abs()
         return error[:, :2].mean(-1) + 2 * error[:, 2:].mean(-1)
 
     for step in range(400):
@@ -81,7 +87,9 @@ def least_wmae(state_of, n_dofs: int, goals: np.ndarray, spread: float, starts: 
         wmae().sum().backward()
         optimiser.step()
     with torch.no_grad():
-        return wmae().reshape(len(goals), starts).min(1).values.numpy()
+        errors = wmae().reshape(len(goals), starts)
+        arrives = state_of(spread * torch.clamp(u, -1, 1))[1].reshape(len(goals), starts)
+        return errors.min(1).values.numpy(), torch.where(arrives, errors, torch.inf).min(1).values.numpy()
 
 
 def ours(system: str):
@@ -89,9 +97,11 @@ def ours(system: str):
     surrogate = load_surrogate(f"checkpoints/surrogates/{system}_zemax.pt")
     surrogate.net.requires_grad_(False)
 
-    def state_of(u: torch.Tensor) -> torch.Tensor:
-        position, size, _ = surrogate.net(u)  # the regression heads, wherever the logit says lost
-        return torch.cat([position, size], -1) * surrogate._std + surrogate._mean
+    low, high = (torch.as_tensor(b, dtype=torch.float32) for b in (surrogate.dof_low, surrogate.dof_high))
+
+    def state_of(u: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        states, logit = surrogate.heads_torch(low + (u + 1) / 2 * (high - low))
+        return states, logit > 0
 
     return state_of, len(surrogate.dof_names)
 
@@ -110,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     for system in args.systems:
         data = np.load(REFERENCE / f"{system}_zemax.npz")
         params, states = data["params"], data["state"]
-        goals = np.random.default_rng(args.seed).uniform(states.min(0), states.max(0), (args.goals, 4))
+        goals = box_goals(np.random.default_rng(args.seed), states.min(0), states.max(0), args.goals)
         low, high = params.min(0), params.max(0)
         scaled = (params - low) / (high - low) * 2 - 1
         models = {"ours": ours(system), "zeros regressed": (None, params.shape[1])}
@@ -118,8 +128,11 @@ def main(argv: list[str] | None = None) -> int:
             if state_of is None:
                 state_of = paper_style_network(scaled, states, args.seed, args.epochs)
             for spread in SPREADS:
-                best = least_wmae(state_of, n_dofs, goals, spread, args.starts, args.seed)
-                cells = " | ".join(f"{np.mean(best <= e):.3f}" for e in EPSILONS)
+                best, arrived = least_wmae(state_of, n_dofs, goals, spread, args.starts, args.seed)
+                cells = " | ".join(
+                    f"{np.mean(best <= e):.3f}" + (f" ({np.mean(arrived <= e):.3f})" if name == "ours" else "")
+                    for e in EPSILONS
+                )
                 print(f"| {system} | {name} | x{spread:g} | {cells} | {np.median(best):.4f} |", flush=True)
     return 0
 

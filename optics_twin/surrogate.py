@@ -108,11 +108,16 @@ class Surrogate:
         """Raise a clear error if ``beamline`` is not the file this surrogate was made for."""
         check_same_beamline(beamline, self.checkpoint, "surrogate")
 
-    def predict_torch(self, dofs: torch.Tensor):
-        """Batched torch prediction (float32): states (n, 4) mm and valid (n,) bool."""
+    def heads_torch(self, dofs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The network's heads for DOFs (n, D) mm and degrees, float32 and differentiable: the regressed states
+        (n, 4) mm wherever the beam is, and the "beam arrives" logit (n,), > 0 where it says the beam arrives."""
         x = (dofs.to(self.device, torch.float32) - self._offset) * self._scale - 1.0
         position, size, logit = self.net(x)
-        states = torch.cat([position, size], dim=-1) * self._std + self._mean
+        return torch.cat([position, size], dim=-1) * self._std + self._mean, logit
+
+    def predict_torch(self, dofs: torch.Tensor):
+        """Batched torch prediction (float32): states (n, 4) mm and valid (n,) bool."""
+        states, logit = self.heads_torch(dofs)
         valid = logit > 0
         return torch.where(valid[:, None], states, 0.0), valid
 

@@ -241,3 +241,28 @@ def test_paper_goals_are_independent_uniforms_in_the_reference_state_box(tmp_pat
     wrong = REPO / "data" / "reference" / "system2_zemax.npz"  # its spots reach past system1's sensor
     assert benchmark_main([*argv[:-1], str(wrong), "--out", str(tmp_path / "x")]) == 2
     assert "system2_zemax.npz: its states reach past" in capsys.readouterr().err
+
+
+def test_paper_goals_bound_reaches_the_spots_the_mlp_makes_and_counts_where_the_beam_arrives():
+    """benchmarks.paper_goals: the surrogate's heads are what it predicts where the beam arrives; a goal that
+    is the spot of an in-range configuration is found again (the bound is not loose), and a goal only reachable
+    where the network says the beam is lost is not counted in the second figure."""
+    import torch
+
+    from benchmarks.paper_goals import least_wmae, ours
+    from optics_twin.surrogate import load as load_surrogate
+
+    surrogate = load_surrogate(REPO / "checkpoints" / "surrogates" / "system1_zemax.pt")
+    rng = np.random.default_rng(0)
+    dofs = torch.tensor(rng.uniform(surrogate.dof_low, surrogate.dof_high, (20, 12)), dtype=torch.float32)
+    with torch.no_grad():
+        heads, logit = surrogate.heads_torch(dofs)
+        states, valid = surrogate.predict_torch(dofs)
+    assert torch.equal(valid, logit > 0) and torch.equal(states[valid], heads[valid])
+
+    state_of, n_dofs = ours("system1")
+    goals = states[valid].numpy()[:8]
+    best, arrived = least_wmae(state_of, n_dofs, goals, 1.0, 4, seed=0)
+    assert np.median(best) < 0.01 and (arrived >= best).all()
+    never = lambda u: (state_of(u)[0], torch.zeros(len(u), dtype=torch.bool))  # noqa: E731
+    assert np.isinf(least_wmae(never, n_dofs, goals, 1.0, 2, seed=0)[1]).all()
