@@ -1,7 +1,7 @@
-# The paper's three agents of benchmarks/sweeps/table1_system1_mlp.yaml, trained on the paper's goals: every target
+# The attention agent of benchmarks/sweeps/table1_system1_mlp.yaml, trained on the paper's goals: every target
 # drawn as the paper's code draws them (each state component uniform in the box of the samples' states;
 # rl.train --paper-goals, docs/benchmark.md). Same recipe otherwise: 150 000 steps x 0.25 updates per step.
-# python -m rl.sweep benchmarks/sweeps/table1_system1_mlp_paper_goals.yaml --cpus 2   (9 trials of about 15 minutes on one core)
+# python -m rl.sweep benchmarks/sweeps/table1_system1_mlp_paper_goals.yaml --cpus 3
 # Its trials' best.pt are the agent rows of results/table1_system1_mlp_paper_goals.
 name: table1_system1_mlp_paper_goals
 base:
@@ -13,6 +13,6 @@ base:
   updates_per_step: 0.25
   ddpg: {clip_target: false}
 grid:
-  agent: [attention, no-attention, ddpg]
+  agent: [attention]
 seeds: [0, 1, 2]
 evaluate: {pairs: 500, pair_seed: 0, max_steps: 10}
