@@ -79,6 +79,7 @@ def table1_in_the_mlp(
 
 DRAWING_SWEEP = "benchmarks/sweeps/system2_drawing.yaml"
 PAPER_GOALS_SWEEP = "benchmarks/sweeps/table1_system1_mlp_paper_goals.yaml"
+PAPER_PROTOCOL_SWEEP = "benchmarks/sweeps/table1_system1_mlp_paper_protocol.yaml"
 
 TABLES: dict[str, Table] = {
     "headline": Table(
@@ -127,10 +128,11 @@ TABLES: dict[str, Table] = {
         (
             *sweep_checkpoints(TABLE1_SWEEPS["system1"], ("attention", "no-attention", "ddpg")),
             *sweep_checkpoints(PAPER_GOALS_SWEEP, ("attention",)),
+            *sweep_checkpoints(PAPER_PROTOCOL_SWEEP, ("attention", "no-attention", "ddpg")),
         ),
         "the same table, its targets drawn as the paper's code draws them (each state component uniform in a box), "
-        "and the attention agent trained on such targets",
-        (TABLE1_SWEEPS["system1"], PAPER_GOALS_SWEEP),
+        "the attention agent trained on such targets, and the three agents trained on them with moves to 3x the ranges",
+        (TABLE1_SWEEPS["system1"], PAPER_GOALS_SWEEP, PAPER_PROTOCOL_SWEEP),
         paper_goals=True,
     ),
     "table1-system2-mlp-paper-goals": table1_in_the_mlp(

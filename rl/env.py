@@ -88,6 +88,13 @@ def box_goals(rng: np.random.Generator, low: np.ndarray, high: np.ndarray, n: in
     return goals
 
 
+def travel_limits(low: np.ndarray, high: np.ndarray, travel: float) -> tuple[float, np.ndarray, np.ndarray]:
+    """``travel`` (>= 1) and the motors' limits (mm, degrees): ``travel`` times the ranges about their centres."""
+    _check_number("travel", travel, low=1.0)
+    centre, half = (low + high) / 2, (high - low) / 2
+    return float(travel), centre - travel * half, centre + travel * half
+
+
 class AlignmentTask:
     """The task's rules, written once for a batch of N environments (numpy in and out)."""
 
@@ -103,7 +110,6 @@ class AlignmentTask:
         travel: float = 1.0,
     ):
         _check_number("epsilon", epsilon, low=0.0, strict=True)
-        _check_number("travel", travel, low=1.0)
         self.tolerance = tolerance  # an rl.tolerance.Tolerance, required beside epsilon where given
         _check_number("beta", beta, low=0.0)
         if lost_penalty is not None:  # a penalty: rewards are never positive, which the critic's clip relies on
@@ -117,9 +123,7 @@ class AlignmentTask:
         self.low, self.high = beamline.dof_bounds
         self.steps_per_action = beamline.dof_steps
         # the motors' limits: the ranges, or travel times them about their centres (starts stay in the ranges)
-        self.travel = float(travel)
-        centre, half = (self.low + self.high) / 2, (self.high - self.low) / 2
-        self.move_low, self.move_high = centre - self.travel * half, centre + self.travel * half
+        self.travel, self.move_low, self.move_high = travel_limits(self.low, self.high, travel)
         self.epsilon, self.beta, self.max_steps = float(epsilon), float(beta), int(max_steps)
         w, h = beamline.detector.width, beamline.detector.height
         self.lost_penalty = float(-(w + h) if lost_penalty is None else lost_penalty)
@@ -225,10 +229,8 @@ class AlignmentTask:
 
     def with_travel(self, travel: float) -> AlignmentTask:
         """The same task (backend, rules, goals) with the motors' travel ``travel`` times the DOF ranges."""
-        _check_number("travel", travel, low=1.0)
         task = copy.copy(self)
-        centre, half = (self.low + self.high) / 2, (self.high - self.low) / 2
-        task.travel, task.move_low, task.move_high = float(travel), centre - travel * half, centre + travel * half
+        task.travel, task.move_low, task.move_high = travel_limits(self.low, self.high, travel)
         return task
 
     def move(self, dofs: np.ndarray, actions: np.ndarray):
