@@ -12,6 +12,11 @@ is trained on every sample with binary cross-entropy, and the two regression los
 samples whose beam arrived. ``predict`` returns the regressed state where the logit says the beam
 arrives and beam lost (zeros, ``valid`` False) elsewhere.
 
+``--recipe paper`` fits the network as the paper's code does (``src/mock_system/SystemModel.py`` in
+github.com/sygogo/alignment_beamlines_rl): every row regressed, the lost rows' zero states too, with a Huber
+loss on the raw states (mm), Adam at a constant ``--lr``, the last epoch kept; such a network never says the
+beam is lost. Its published settings are ``--lr 1e-3 --batch-size 64``; the DOFs' scaling is not published.
+
 ``fit`` samples DOF vectors uniformly in the YAML's ranges and traces them (``--samples``), or reads a
 dataset (``--data FILE.npz`` with ``params`` and ``state``; ``--convention offsets|absolute`` says how
 its params map onto the DOFs, see :mod:`optics_twin.reference`). A seeded 10 % is held out. The one
@@ -39,11 +44,12 @@ from optics_twin import cli
 from optics_twin.beamline import Beamline
 from optics_twin.beamline import load as load_beamline
 from optics_twin.checkpoint_io import check_same_beamline, read_checkpoint, require_keys, save_checkpoint
-from optics_twin.errors import CheckpointError, DataError, OpticsTwinError, error_exit
+from optics_twin.errors import CheckpointError, DataError, OpticsTwinError, UsageError, error_exit
 from optics_twin.reference import read_dataset
 
 FORMAT = "optics-twin-surrogate/2"
 WMAE_BINS = (0.01, 0.05, 0.1)
+RECIPES = ("ours", "paper")
 
 
 class SurrogateNet(nn.Module):
@@ -78,7 +84,12 @@ class FitConfig:
     validation: float = 0.1  # fraction of the rest that picks the epoch kept (early stopping)
     loss_weights: str = "wmae"  # "wmae": errors weighed in mm as WMAE weighs them; "standard": equally
     save_every: int = 25  # epochs between saves of the best network so far (with --out)
+    recipe: str = "ours"  # "paper": every row regressed (zeros too), raw states, constant lr, last epoch
     seed: int = 0
+
+    def __post_init__(self):
+        if self.recipe not in RECIPES:
+            raise UsageError(f"surrogate recipe {self.recipe!r}: expected one of {', '.join(RECIPES)}")
 
 
 class Surrogate:
@@ -95,6 +106,8 @@ class Surrogate:
         self.net = SurrogateNet(len(self.dof_names)).to(self.device)
         self.net.load_state_dict(checkpoint["state_dict"])
         self.net.eval()
+        # a network fitted the paper's way regressed the lost rows' zeros and has no "lost" to say
+        self.never_lost = checkpoint.get("config", {}).get("recipe") == "paper"
         self._scale = torch.as_tensor(2.0 / (self.dof_high - self.dof_low), dtype=torch.float32, device=self.device)
         self._offset = torch.as_tensor(self.dof_low, dtype=torch.float32, device=self.device)
         self._mean = torch.as_tensor(self.state_mean, dtype=torch.float32, device=self.device)
@@ -113,6 +126,8 @@ class Surrogate:
         (n, 4) mm wherever the beam is, and the "beam arrives" logit (n,), > 0 where it says the beam arrives."""
         x = (dofs.to(self.device, torch.float32) - self._offset) * self._scale - 1.0
         position, size, logit = self.net(x)
+        if self.never_lost:
+            logit = torch.full_like(logit, torch.inf)
         return torch.cat([position, size], dim=-1) * self._std + self._mean, logit
 
     def predict_torch(self, dofs: torch.Tensor):
@@ -225,21 +240,30 @@ def fit(
     epoch's: with a few thousand measured samples the network otherwise overfits. ``on_best`` (if
     given) is called with the checkpoint dict whenever the validation error improves, at most every
     ``config.save_every`` epochs, so an interrupted fit leaves its best network so far.
+
+    ``config.recipe == "paper"``: every sample is regressed as a spot (a lost one's zero state too), on the
+    raw states (mm), at a constant learning rate, and the last epoch is kept (the paper's code).
     """
     torch.manual_seed(config.seed)
+    paper = config.recipe == "paper"
+    if paper:
+        valid = np.ones(len(states), bool)  # the paper's network regresses lost rows' zeros as spots
     hold, val, train = _split(len(dofs), config)
     if not valid[train].any():
         raise DataError("no training sample with the beam on the detector: nothing to fit")
     low, high = beamline.dof_bounds
-    mean = states[train][valid[train]].mean(0)
-    std = states[train][valid[train]].std(0) + 1e-9
+    if paper:
+        mean, std = np.zeros(4), np.ones(4)
+    else:
+        mean = states[train][valid[train]].mean(0)
+        std = states[train][valid[train]].std(0) + 1e-9
 
     x = torch.as_tensor(2.0 * (dofs[train] - low) / (high - low) - 1.0, dtype=torch.float32)
     y = torch.as_tensor((states[train] - mean) / std, dtype=torch.float32)
     v = torch.as_tensor(valid[train], dtype=torch.float32)
     # per-component loss weights: "wmae" weighs errors in mm as WMAE does (0.5, 0.5, 1, 1), so the
     # network spends its capacity where the metric does; "standard" weighs standardised errors equally
-    if config.loss_weights == "wmae":
+    if config.loss_weights == "wmae" and not paper:
         w = np.array([0.5, 0.5, 1.0, 1.0]) * std
         w = w / w.mean()
     else:
@@ -248,7 +272,11 @@ def fit(
     net = SurrogateNet(x.shape[1])
     optimiser = torch.optim.Adam(net.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     steps_per_epoch = math.ceil(len(x) / config.batch_size)
-    schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, config.lr, total_steps=config.epochs * steps_per_epoch)
+    if paper:
+        schedule = torch.optim.lr_scheduler.ConstantLR(optimiser, factor=1.0)
+    else:
+        total = config.epochs * steps_per_epoch
+        schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, config.lr, total_steps=total)
     huber = nn.HuberLoss(delta=config.huber_delta, reduction="none")
     bce = nn.BCEWithLogitsLoss()
 
@@ -284,25 +312,27 @@ def fit(
             denominator = weight.sum().clamp_min(1.0) * 2
             loss_position = (huber(position, y[idx, :2]) * weight * weights[:2]).sum() / denominator
             loss_size = (huber(size, y[idx, 2:]) * weight * weights[2:]).sum() / denominator
-            loss = loss_position + loss_size + 0.1 * bce(logit, v[idx])
+            loss = loss_position + loss_size
+            if not paper:  # the paper's network has no "beam arrives" head to train
+                loss = loss + 0.1 * bce(logit, v[idx])
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
             schedule.step()
             total += loss.item() * len(idx)
         history.append(total / len(x))
-        if len(val):
+        if len(val) and not paper:
             candidate = Surrogate(checkpoint_of(net.state_dict(), history, epoch))
             score = error_report(*candidate.predict(dofs[val]), states[val], valid[val])["wmae_mean"]
         else:
-            score = -epoch  # no validation part: keep the last epoch
+            score = -epoch  # no validation part, or the paper's recipe: keep the last epoch
         if score < best:
             best, best_epoch = score, epoch
             best_state = {k: t.detach().clone() for k, t in net.state_dict().items()}
             if on_best is not None and epoch - last_saved >= config.save_every:
                 on_best(checkpoint_of(best_state, history, best_epoch))
                 last_saved = epoch
-        progress.set_postfix(loss=f"{history[-1]:.2e}", val_wmae=f"{best:.4f}" if len(val) else "-")
+        progress.set_postfix(loss=f"{history[-1]:.2e}", val_wmae=f"{best:.4f}" if len(val) and not paper else "-")
     if best_state is None:  # the validation part never had a spot to score: keep the last epoch
         best_state, best_epoch = {k: t.detach().clone() for k, t in net.state_dict().items()}, config.epochs - 1
     checkpoint = checkpoint_of(best_state, history, best_epoch)
@@ -383,11 +413,12 @@ def build_parser() -> argparse.ArgumentParser:
         "validation": (cli.fraction, "fraction of the rest that picks the epoch kept"),
         "loss_weights": (str, "wmae: errors weighed in mm as WMAE weighs them; standard: all equally"),
         "save_every": (cli.positive_int, "epochs between saves of the best network so far"),
+        "recipe": (str, "ours: lost rows classified, not regressed; paper: the paper's code (every row regressed)"),
         "seed": (cli.seed, "seed of the split, the sampling and the network"),
     }
     for field, default in asdict(FitConfig()).items():
         kind, text = option_types[field]
-        choices = ["wmae", "standard"] if field == "loss_weights" else None
+        choices = {"loss_weights": ["wmae", "standard"], "recipe": list(RECIPES)}.get(field)
         fit_cmd.add_argument(f"--{field.replace('_', '-')}", type=kind, default=default, choices=choices, help=text)
     report_cmd = commands.add_parser("report", help="held-out error of a checkpoint against its source")
     report_cmd.add_argument("checkpoint", help="surrogate checkpoint (.pt)")

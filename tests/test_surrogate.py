@@ -7,7 +7,7 @@ import pytest
 from optics_twin import surrogate
 from optics_twin.backends import make_backend
 from optics_twin.checkpoint_io import read_checkpoint, save_checkpoint
-from optics_twin.errors import CheckpointError
+from optics_twin.errors import CheckpointError, OpticsTwinError
 from rl.env import BeamlineAlign
 from tests.conftest import SYSTEM1, committed
 
@@ -104,3 +104,22 @@ def test_cli_errors_exit_2(tmp_path, capsys):
     np.savez(bad, params=np.zeros((10, 3)), state=np.zeros((10, 4)))
     assert surrogate.main(["fit", str(SYSTEM1), "--data", str(bad), "--out", str(tmp_path / "x.pt")]) == 2
     assert "do not fit" in capsys.readouterr().err
+
+
+def test_paper_recipe_regresses_lost_beams_as_zero_spots_and_never_says_lost():
+    """The paper's code fits every row, a lost beam's zero state too: its network never reports a beam lost,
+    predicts near-zero spots where the beam was lost, keeps the last epoch and regresses raw mm."""
+    beamline = committed("system1")
+    dofs, states, valid = surrogate.trace_samples(beamline, 1500, seed=2)
+    assert 200 < (~valid).sum() < 1300  # a mixture of lost and arriving beams
+    config = surrogate.FitConfig(epochs=40, batch_size=64, lr=1e-3, recipe="paper", seed=0)
+    checkpoint = surrogate.fit(dofs, states, valid, beamline, config, {"kind": "raytrace", "samples": 1500})
+    assert checkpoint["best_epoch"] == 39 and np.array_equal(np.asarray(checkpoint["state_mean"]), np.zeros(4))
+    model = surrogate.Surrogate(checkpoint)
+    predicted, predicted_valid = model.predict(dofs)
+    assert predicted_valid.all()
+    spot_a = states[valid, 2].mean()
+    # regressed towards the zeros it was fitted to where the beam was lost, towards the spots elsewhere
+    assert np.abs(predicted[~valid, 2]).mean() < 0.5 * spot_a < predicted[valid, 2].mean()
+    with pytest.raises(OpticsTwinError, match="recipe 'zemax'"):
+        surrogate.FitConfig(recipe="zemax")
