@@ -270,6 +270,26 @@ checkpoints:
       '0.05': 0.972
       '0.1': 1.0
     command: python -m optics_twin.surrogate report checkpoints/surrogates/system1_zemax.pt
+- name: system1_zemax_paper
+  kind: surrogate
+  file: checkpoints/surrogates/system1_zemax_paper.pt
+  role: 'system1''s Zemax samples fitted as the paper''s code fits them (every row regressed, raw states, constant lr,
+    last epoch): the network of benchmarks/sweeps/table1_system1_paper_network.yaml'
+  sha256: 005fef16206eae19cc1f7d7164ef00a9e11c3054f2ba52365ea787ad32bfce80
+  beamline: beamlines/system1.yaml
+  beamline_sha256: ff2141563c32f0d33e1f0b7f9ee13d8702d891e998bd96d1a0accaac629e1091
+  command: python -m optics_twin.surrogate fit beamlines/system1.yaml --data data/reference/system1_zemax.npz --recipe paper --lr 1e-3 --batch-size 64 --epochs 400 --out runs/system1_zemax_paper.pt && cp runs/system1_zemax_paper.pt checkpoints/surrogates/system1_zemax_paper.pt
+  commit: fa50592
+  date: '2026-12-24'
+  held_out:
+    samples: 286
+    split: 10 % held out of the fit, seed 0
+    wmae_mean_mm: 0.02323
+    wmae_fraction_below_mm:
+      '0.01': 0.094
+      '0.05': 0.969
+      '0.1': 0.997
+    command: python -m optics_twin.surrogate report checkpoints/surrogates/system1_zemax_paper.pt
 - name: system2_zemax
   kind: surrogate
   file: checkpoints/surrogates/system2_zemax.pt
