@@ -15,9 +15,10 @@ times their box about its centre), in two environments:
 * ``ours``: ``checkpoints/surrogates/<system>_zemax.pt``, which regresses only spots and calls the rest lost;
   its row gives the fraction reached by the regression heads and, in brackets, by a start whose end its
   "beam arrives" head accepts (what an episode in it can reach: elsewhere the beam is lost);
-* ``zeros regressed``: the paper's network and loss (``src/mock_system/SystemModel.py``: tanh 300-100-50, a
-  position and a size head, Huber on the raw states) fitted to every row of the shipped samples, the lost
-  rows' zeros included, the DOFs scaled to [-1, 1] by their box (the paper's scaling is not published).
+* ``paper's recipe``: the same samples fitted as the paper's code fits them (``optics_twin.surrogate fit
+  --recipe paper --lr 1e-3 --batch-size 64 --epochs 400``: every row regressed, the lost rows' zeros too), a
+  network that never says the beam is lost; fitted here (20 s), the same network as
+  ``checkpoints/surrogates/system1_zemax_paper.pt`` for system1.
 
 A method's coverage at epsilon cannot exceed the reachable fraction of its environment. Units: states and
 WMAE mm; DOFs mm and degrees.
@@ -30,42 +31,18 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from torch import nn
 
 from optics_twin import cli
+from optics_twin.beamline import load as load_beamline
+from optics_twin.reference import read_dataset
+from optics_twin.surrogate import FitConfig, Surrogate, fit
 from optics_twin.surrogate import load as load_surrogate
 from rl.env import box_goals
 
 EPSILONS = (0.05, 0.1)
 SPREADS = (1.0, 3.0)
 REFERENCE = Path("data/reference")
-
-
-def paper_style_network(params: np.ndarray, states: np.ndarray, seed: int, epochs: int):
-    """The paper's mock-system MLP on DOFs scaled to [-1, 1] by their box, every row regressed (zeros too), as
-    ``state_of``: scaled DOFs -> (states, beam arrives: always, this network has no "lost")."""
-    torch.manual_seed(seed)
-    rng = np.random.default_rng(seed)
-    x = torch.tensor(params, dtype=torch.float32)
-    y = torch.tensor(states, dtype=torch.float32)
-    layers, width = [], params.shape[1]
-    for h in (300, 100, 50):
-        layers += [nn.Linear(width, h), nn.Tanh()]
-        width = h
-    net = nn.Sequential(*layers, nn.Linear(width, 4))
-    optimiser = torch.optim.Adam(net.parameters(), lr=1e-3)
-    huber = nn.functional.huber_loss
-    for _ in range(epochs):
-        order = torch.as_tensor(rng.permutation(len(x)))
-        for start in range(0, len(x), 64):
-            batch = order[start : start + 64]
-            out = net(x[batch])
-            loss = huber(out[:, :2], y[batch, :2]) + huber(out[:, 2:], y[batch, 2:])
-            optimiser.zero_grad()
-            loss.backward()
-            optimiser.step()
-    net.requires_grad_(False)
-    return lambda u: (net(u), torch.ones(len(u), dtype=torch.bool))  # the paper's network has no "lost"
+CHECKPOINTS = Path("checkpoints/surrogates")
 
 
 def least_wmae(state_of, n_dofs: int, goals: np.ndarray, spread: float, starts: int, seed: int):
@@ -92,9 +69,9 @@ def least_wmae(state_of, n_dofs: int, goals: np.ndarray, spread: float, starts: 
         return errors.min(1).values.numpy(), torch.where(arrives, errors, torch.inf).min(1).values.numpy()
 
 
-def ours(system: str):
-    """Our MLP of the paper's environment, as a function of DOFs scaled to [-1, 1] by its ranges."""
-    surrogate = load_surrogate(f"checkpoints/surrogates/{system}_zemax.pt")
+def network(surrogate: Surrogate):
+    """An MLP of the paper's environment as a function of DOFs scaled to [-1, 1] by its ranges, and the number
+    of DOFs."""
     surrogate.net.requires_grad_(False)
 
     low, high = (torch.as_tensor(b, dtype=torch.float32) for b in (surrogate.dof_low, surrogate.dof_high))
@@ -106,27 +83,34 @@ def ours(system: str):
     return state_of, len(surrogate.dof_names)
 
 
+PAPER_FIT = FitConfig(recipe="paper", lr=1e-3, batch_size=64, epochs=400)
+
+
+def paper_recipe_network(system: str) -> Surrogate:
+    """The system's Zemax samples fitted as the paper's code fits them (as ``optics_twin.surrogate fit
+    --recipe paper --lr 1e-3 --batch-size 64 --epochs 400`` does)."""
+    beamline = load_beamline(f"beamlines/{system}.yaml")
+    data = read_dataset(REFERENCE / f"{system}_zemax.npz", beamline, "auto")
+    source = {"kind": "data", "path": str(REFERENCE / f"{system}_zemax.npz"), "samples": len(data.dofs)}
+    return Surrogate(fit(data.dofs, data.states, data.valid, beamline, PAPER_FIT, source))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--systems", nargs="+", default=["system1", "system2"], choices=["system1", "system2"])
     parser.add_argument("--goals", type=cli.int_range(1, 100_000), default=500, help="paper goals per system")
     parser.add_argument("--starts", type=cli.int_range(1, 1000), default=32, help="optimiser starts per goal")
-    parser.add_argument("--epochs", type=cli.int_range(1, 10_000), default=400, help="epochs of the paper-style fit")
-    parser.add_argument("--seed", type=cli.seed, default=0, help="seed of the goals, starts and fit")
+    parser.add_argument("--seed", type=cli.seed, default=0, help="seed of the goals and starts")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     print("| system | environment | DOF box | " + " | ".join(f"reachable, eps {e}" for e in EPSILONS) + " | median |")
     print("|---|---|---|" + "---|" * (len(EPSILONS) + 1))
     for system in args.systems:
-        data = np.load(REFERENCE / f"{system}_zemax.npz")
-        params, states = data["params"], data["state"]
+        states = np.load(REFERENCE / f"{system}_zemax.npz")["state"]
         goals = box_goals(np.random.default_rng(args.seed), states.min(0), states.max(0), args.goals)
-        low, high = params.min(0), params.max(0)
-        scaled = (params - low) / (high - low) * 2 - 1
-        models = {"ours": ours(system), "zeros regressed": (None, params.shape[1])}
-        for name, (state_of, n_dofs) in models.items():
-            if state_of is None:
-                state_of = paper_style_network(scaled, states, args.seed, args.epochs)
+        networks = {"ours": load_surrogate(CHECKPOINTS / f"{system}_zemax.pt"), "paper's recipe": None}
+        for name, surrogate in networks.items():
+            state_of, n_dofs = network(surrogate or paper_recipe_network(system))
             for spread in SPREADS:
                 best, arrived = least_wmae(state_of, n_dofs, goals, spread, args.starts, args.seed)
                 cells = " | ".join(

@@ -111,8 +111,9 @@ def agent_label(saved: dict, environment: str) -> str:
     trained_on = environment_label(saved["config"]["backend"], saved["config"].get("surrogate"))
     if saved["config"].get("paper_goals"):
         trained_on += ", the paper's goals"
-    if trained_travel(saved) != 1.0:
-        trained_on += f", moves to {trained_travel(saved):g}x the ranges"
+    travel = trained_travel(saved)
+    if travel != 1.0:
+        trained_on += f", moves to {travel:g}x the ranges"
     return label if trained_on == environment else f"{label} [trained on {trained_on}]"
 
 

@@ -249,7 +249,7 @@ def test_paper_goals_bound_reaches_the_spots_the_mlp_makes_and_counts_where_the_
     where the network says the beam is lost is not counted in the second figure."""
     import torch
 
-    from benchmarks.paper_goals import least_wmae, ours
+    from benchmarks.paper_goals import least_wmae, network
     from optics_twin.surrogate import load as load_surrogate
 
     surrogate = load_surrogate(REPO / "checkpoints" / "surrogates" / "system1_zemax.pt")
@@ -260,9 +260,13 @@ def test_paper_goals_bound_reaches_the_spots_the_mlp_makes_and_counts_where_the_
         states, valid = surrogate.predict_torch(dofs)
     assert torch.equal(valid, logit > 0) and torch.equal(states[valid], heads[valid])
 
-    state_of, n_dofs = ours("system1")
+    state_of, n_dofs = network(surrogate)
     goals = states[valid].numpy()[:8]
     best, arrived = least_wmae(state_of, n_dofs, goals, 1.0, 4, seed=0)
     assert np.median(best) < 0.01 and (arrived >= best).all()
     never = lambda u: (state_of(u)[0], torch.zeros(len(u), dtype=torch.bool))  # noqa: E731
     assert np.isinf(least_wmae(never, n_dofs, goals, 1.0, 2, seed=0)[1]).all()
+    # the network fitted the paper's way never says lost: both of its figures are the same
+    paper_state_of, _ = network(load_surrogate(REPO / "checkpoints" / "surrogates" / "system1_zemax_paper.pt"))
+    best, arrived = least_wmae(paper_state_of, n_dofs, goals, 1.0, 4, seed=0)
+    assert np.array_equal(best, arrived) and np.median(best) < 0.1  # the two fits differ by ~0.02-0.05 mm
