@@ -56,17 +56,24 @@ def sweep_checkpoints(spec: str, agents: tuple[str, ...], seeds: tuple[int, ...]
 
 
 def table1_in_the_mlp(
-    system: str, agents: tuple[str, ...], what: str, sweeps: tuple[str, ...], paper_goals: bool = False
+    system: str,
+    agents: tuple[str, ...],
+    what: str,
+    sweeps: tuple[str, ...],
+    paper_goals: bool = False,
+    paper_recipe: bool = False,
 ) -> Table:
     """The paper's Table 1 methods on ``system``'s Zemax-fitted MLP: 500 pairs x 3 pair seeds, BO on 30; the
     agents trained there by ``sweeps`` pooled by training seed (``--pool-training-seeds``); ``paper_goals``:
-    the targets drawn as the paper's code draws its goals (``rl.benchmark --paper-goals``)."""
+    the targets drawn as the paper's code draws its goals (``rl.benchmark --paper-goals``); ``paper_recipe``:
+    the MLP fitted as the paper's code fits it (``<system>_zemax_paper.pt``)."""
     machine: tuple[str, ...] = ("--beamline", f"beamlines/{system}.yaml", "--backend", "surrogate")
-    machine += ("--surrogate", f"checkpoints/surrogates/{system}_zemax.pt")
+    machine += ("--surrogate", f"checkpoints/surrogates/{system}_zemax{'_paper' if paper_recipe else ''}.pt")
     if paper_goals:
         machine += ("--paper-goals", f"data/reference/{system}_zemax.npz")
+    folder = f"table1_{system}_mlp" + ("_paper_goals" if paper_goals else "")
     return Table(
-        f"table1_{system}_mlp" + ("_paper_goals" if paper_goals else ""),
+        f"table1_{system}_paper_network" if paper_recipe else folder,
         "rl.benchmark",
         machine
         + ("--agents", *agents, "--pool-training-seeds", "--methods", "DE", "GA", "PSO", "BO")
@@ -80,6 +87,7 @@ def table1_in_the_mlp(
 DRAWING_SWEEP = "benchmarks/sweeps/system2_drawing.yaml"
 PAPER_GOALS_SWEEP = "benchmarks/sweeps/table1_system1_mlp_paper_goals.yaml"
 PAPER_PROTOCOL_SWEEP = "benchmarks/sweeps/table1_system1_mlp_paper_protocol.yaml"
+PAPER_NETWORK_SWEEP = "benchmarks/sweeps/table1_system1_paper_network.yaml"
 
 TABLES: dict[str, Table] = {
     "headline": Table(
@@ -134,6 +142,14 @@ TABLES: dict[str, Table] = {
         "the attention agent trained on such targets, and the three agents trained on them with moves to 3x the ranges",
         (TABLE1_SWEEPS["system1"], PAPER_GOALS_SWEEP, PAPER_PROTOCOL_SWEEP),
         paper_goals=True,
+    ),
+    "table1-system1-paper-network": table1_in_the_mlp(
+        "system1",
+        sweep_checkpoints(PAPER_NETWORK_SWEEP, ("attention", "no-attention", "ddpg")),
+        "the paper's protocol (its goals, moves to 3x the ranges) in an MLP fitted as the paper's code fits it",
+        (PAPER_NETWORK_SWEEP,),
+        paper_goals=True,
+        paper_recipe=True,
     ),
     "table1-system2-mlp-paper-goals": table1_in_the_mlp(
         "system2",

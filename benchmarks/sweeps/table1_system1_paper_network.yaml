@@ -3,6 +3,7 @@
 # and its unbounded moves (travel 3), to measure how much of Table 1's gap is the network the agents train in.
 # Same recipe as table1_system1_mlp_paper_protocol.yaml otherwise: 150 000 steps x 0.25 updates per step.
 # python -m rl.sweep benchmarks/sweeps/table1_system1_paper_network.yaml --cpus 2
+# Its trials' best.pt are the agent rows of results/table1_system1_paper_network.
 name: table1_system1_paper_network
 base:
   beamline: beamlines/system1.yaml
