@@ -272,11 +272,12 @@ def fit(
     net = SurrogateNet(x.shape[1])
     optimiser = torch.optim.Adam(net.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     steps_per_epoch = math.ceil(len(x) / config.batch_size)
+    schedule: torch.optim.lr_scheduler.LRScheduler
     if paper:
         schedule = torch.optim.lr_scheduler.ConstantLR(optimiser, factor=1.0)
     else:
-        total = config.epochs * steps_per_epoch
-        schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, config.lr, total_steps=total)
+        total_steps = config.epochs * steps_per_epoch
+        schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, config.lr, total_steps=total_steps)
     huber = nn.HuberLoss(delta=config.huber_delta, reduction="none")
     bce = nn.BCEWithLogitsLoss()
 
