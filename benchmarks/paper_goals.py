@@ -34,8 +34,7 @@ import torch
 
 from optics_twin import cli
 from optics_twin.beamline import load as load_beamline
-from optics_twin.reference import read_dataset
-from optics_twin.surrogate import FitConfig, Surrogate, fit
+from optics_twin.surrogate import FitConfig, Surrogate, dataset_samples, fit
 from optics_twin.surrogate import load as load_surrogate
 from rl.env import box_goals
 
@@ -83,16 +82,12 @@ def network(surrogate: Surrogate):
     return state_of, len(surrogate.dof_names)
 
 
-PAPER_FIT = FitConfig(recipe="paper", lr=1e-3, batch_size=64, epochs=400)
-
-
 def paper_recipe_network(system: str) -> Surrogate:
     """The system's Zemax samples fitted as the paper's code fits them (as ``optics_twin.surrogate fit
     --recipe paper --lr 1e-3 --batch-size 64 --epochs 400`` does)."""
     beamline = load_beamline(f"beamlines/{system}.yaml")
-    data = read_dataset(REFERENCE / f"{system}_zemax.npz", beamline, "auto")
-    source = {"kind": "data", "path": str(REFERENCE / f"{system}_zemax.npz"), "samples": len(data.dofs)}
-    return Surrogate(fit(data.dofs, data.states, data.valid, beamline, PAPER_FIT, source))
+    dofs, states, valid, source = dataset_samples(REFERENCE / f"{system}_zemax.npz", beamline)
+    return Surrogate(fit(dofs, states, valid, beamline, FitConfig.paper(), source))
 
 
 def main(argv: list[str] | None = None) -> int:

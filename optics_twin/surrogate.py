@@ -87,6 +87,11 @@ class FitConfig:
     recipe: str = "ours"  # "paper": every row regressed (zeros too), raw states, constant lr, last epoch
     seed: int = 0
 
+    @classmethod
+    def paper(cls, **changes) -> FitConfig:
+        """The paper's recipe with its published settings (lr 1e-3, batch 64) and 400 epochs."""
+        return cls(**{"recipe": "paper", "lr": 1e-3, "batch_size": 64, "epochs": 400, **changes})
+
     def __post_init__(self):
         if self.recipe not in RECIPES:
             raise UsageError(f"surrogate recipe {self.recipe!r}: expected one of {', '.join(RECIPES)}")
@@ -196,6 +201,20 @@ def trace_samples(beamline: Beamline, n: int, seed: int, batch: int = 512) -> tu
         for start in tqdm(range(0, n, batch), desc=f"tracing {beamline.name}", unit="batch", leave=False):
             states[start : start + batch], valid[start : start + batch] = beamline.state(dofs[start : start + batch])
     return dofs, states, valid
+
+
+def dataset_samples(path: str | Path, beamline: Beamline, convention: str = "auto") -> tuple:
+    """A dataset's samples for :func:`fit`: DOFs (mm, degrees), states (mm), beam arrived, and the ``source``
+    record a checkpoint keeps (path, SHA-256, convention, size)."""
+    data = read_dataset(path, beamline, convention)
+    source = {
+        "kind": "data",
+        "path": str(path),
+        "sha256": data.sha256,
+        "convention": data.convention,
+        "samples": len(data.dofs),
+    }
+    return data.dofs, data.states, data.valid, source
 
 
 def error_report(predicted: np.ndarray, pred_valid: np.ndarray, states: np.ndarray, valid: np.ndarray) -> dict:
@@ -409,7 +428,7 @@ def build_parser() -> argparse.ArgumentParser:
         "batch_size": (cli.positive_int, "samples per gradient step"),
         "lr": (cli.positive_float, "peak learning rate of the one-cycle schedule"),
         "weight_decay": (cli.nonnegative_float, "Adam weight decay"),
-        "huber_delta": (cli.positive_float, "Huber loss threshold, in standardised units"),
+        "huber_delta": (cli.positive_float, "Huber loss threshold, in standardised units (mm with --recipe paper)"),
         "holdout": (cli.fraction, "fraction held out for the report, never trained on"),
         "validation": (cli.fraction, "fraction of the rest that picks the epoch kept"),
         "loss_weights": (str, "wmae: errors weighed in mm as WMAE weighs them; standard: all equally"),
@@ -436,15 +455,7 @@ def main(argv: list[str] | None = None) -> int:
         config = FitConfig(**{f: getattr(args, f) for f in asdict(FitConfig())})
         started = time.perf_counter()
         if args.data:
-            data = read_dataset(args.data, beamline, args.convention)
-            dofs, states, valid = data.dofs, data.states, data.valid
-            source = {
-                "kind": "data",
-                "path": str(args.data),
-                "sha256": data.sha256,
-                "convention": data.convention,
-                "samples": len(dofs),
-            }
+            dofs, states, valid, source = dataset_samples(args.data, beamline, args.convention)
         else:
             dofs, states, valid = trace_samples(beamline, args.samples, config.seed)
             source = {"kind": "raytrace", "samples": args.samples, "seed": config.seed}
