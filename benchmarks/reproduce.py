@@ -61,19 +61,21 @@ def table1_in_the_mlp(
     what: str,
     sweeps: tuple[str, ...],
     paper_goals: bool = False,
-    paper_recipe: bool = False,
+    environment: tuple[str, str, str] | None = None,
 ) -> Table:
     """The paper's Table 1 methods on ``system``'s Zemax-fitted MLP: 500 pairs x 3 pair seeds, BO on 30; the
     agents trained there by ``sweeps`` pooled by training seed (``--pool-training-seeds``); ``paper_goals``:
-    the targets drawn as the paper's code draws its goals (``rl.benchmark --paper-goals``); ``paper_recipe``:
-    the MLP fitted as the paper's code fits it (``<system>_zemax_paper.pt``)."""
-    machine: tuple[str, ...] = ("--beamline", f"beamlines/{system}.yaml", "--backend", "surrogate")
-    machine += ("--surrogate", f"checkpoints/surrogates/{system}_zemax{'_paper' if paper_recipe else ''}.pt")
+    the targets drawn as the paper's code draws its goals (``rl.benchmark --paper-goals``); ``environment``:
+    another (results folder, beamline file, surrogate checkpoint) than ``system``'s own."""
+    folder = f"table1_{system}_mlp" + ("_paper_goals" if paper_goals else "")
+    beamline, surrogate = f"beamlines/{system}.yaml", f"checkpoints/surrogates/{system}_zemax.pt"
+    if environment:
+        folder, beamline, surrogate = environment
+    machine: tuple[str, ...] = ("--beamline", beamline, "--backend", "surrogate", "--surrogate", surrogate)
     if paper_goals:
         machine += ("--paper-goals", f"data/reference/{system}_zemax.npz")
-    folder = f"table1_{system}_mlp" + ("_paper_goals" if paper_goals else "")
     return Table(
-        f"table1_{system}_paper_network" if paper_recipe else folder,
+        folder,
         "rl.benchmark",
         machine
         + ("--agents", *agents, "--pool-training-seeds", "--methods", "DE", "GA", "PSO", "BO")
@@ -88,6 +90,11 @@ DRAWING_SWEEP = "benchmarks/sweeps/system2_drawing.yaml"
 PAPER_GOALS_SWEEP = "benchmarks/sweeps/table1_system1_mlp_paper_goals.yaml"
 PAPER_PROTOCOL_SWEEP = "benchmarks/sweeps/table1_system1_mlp_paper_protocol.yaml"
 PAPER_NETWORK_SWEEP = "benchmarks/sweeps/table1_system1_paper_network.yaml"
+PAPER_ENVIRONMENT = (
+    "table1_system1_paper_network",
+    "beamlines/system1_paper_moves.yaml",
+    "checkpoints/surrogates/system1_zemax_paper.pt",
+)
 
 TABLES: dict[str, Table] = {
     "headline": Table(
@@ -146,10 +153,11 @@ TABLES: dict[str, Table] = {
     "table1-system1-paper-network": table1_in_the_mlp(
         "system1",
         sweep_checkpoints(PAPER_NETWORK_SWEEP, ("attention", "no-attention", "ddpg")),
-        "the paper's protocol (its goals, moves to 3x the ranges) in an MLP fitted as the paper's code fits it",
+        "the paper's environment: its goals, its moves (1 mm and 1 degree per unit of action, to 3x the ranges), "
+        "an MLP fitted as its code fits it",
         (PAPER_NETWORK_SWEEP,),
         paper_goals=True,
-        paper_recipe=True,
+        environment=PAPER_ENVIRONMENT,
     ),
     "table1-system2-mlp-paper-goals": table1_in_the_mlp(
         "system2",

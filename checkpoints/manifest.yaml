@@ -274,13 +274,13 @@ checkpoints:
   kind: surrogate
   file: checkpoints/surrogates/system1_zemax_paper.pt
   role: 'system1''s Zemax samples fitted as the paper''s code fits them (every row regressed, raw states, constant lr,
-    last epoch): the network of benchmarks/sweeps/table1_system1_paper_network.yaml'
-  sha256: 005fef16206eae19cc1f7d7164ef00a9e11c3054f2ba52365ea787ad32bfce80
-  beamline: beamlines/system1.yaml
-  beamline_sha256: ff2141563c32f0d33e1f0b7f9ee13d8702d891e998bd96d1a0accaac629e1091
-  command: python -m optics_twin.surrogate fit beamlines/system1.yaml --data data/reference/system1_zemax.npz --recipe paper --lr 1e-3 --batch-size 64 --epochs 400 --out runs/system1_zemax_paper.pt && cp runs/system1_zemax_paper.pt checkpoints/surrogates/system1_zemax_paper.pt
-  commit: fa50592
-  date: '2026-12-24'
+    last epoch), for system1 with the paper''s moves: the network of benchmarks/sweeps/table1_system1_paper_network.yaml'
+  sha256: 8aea03ddcd8308692005a5f087b8a2a0fe7623fa067383232630b1f09977a9b3
+  beamline: beamlines/system1_paper_moves.yaml
+  beamline_sha256: c0c53f35b8edbe0fafae2a41d56a6f7711da45fb688f959cff0091419ecdb5ea
+  command: python -m optics_twin.surrogate fit beamlines/system1_paper_moves.yaml --data data/reference/system1_zemax.npz --recipe paper --lr 1e-3 --batch-size 64 --epochs 400 --out runs/system1_zemax_paper.pt && cp runs/system1_zemax_paper.pt checkpoints/surrogates/system1_zemax_paper.pt
+  commit: 9627aa4
+  date: '2026-12-25'
   held_out:
     samples: 286
     split: 10 % held out of the fit, seed 0

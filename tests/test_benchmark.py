@@ -270,3 +270,21 @@ def test_paper_goals_bound_reaches_the_spots_the_mlp_makes_and_counts_where_the_
     paper_state_of, _ = network(load_surrogate(REPO / "checkpoints" / "surrogates" / "system1_zemax_paper.pt"))
     best, arrived = least_wmae(paper_state_of, n_dofs, goals, 1.0, 4, seed=0)
     assert np.array_equal(best, arrived) and np.median(best) < 0.1  # the two fits differ by ~0.02-0.05 mm
+
+
+def test_the_paper_moves_file_is_system1_with_a_unit_of_action_of_1_mm_and_1_degree():
+    """beamlines/system1_paper_moves.yaml moves as the paper's code does (an action's raw numbers added to the
+    DOFs); everything a trace reads is system1.yaml's."""
+    import optics_twin
+
+    paper, ours = optics_twin.load(REPO / "beamlines" / "system1_paper_moves.yaml"), optics_twin.load(SYSTEM1)
+    assert paper.dof_names == ours.dof_names
+    assert np.array_equal(paper.dof_bounds[0], ours.dof_bounds[0]) and np.array_equal(
+        paper.dof_bounds[1], ours.dof_bounds[1]
+    )
+    tilts = np.array([name.split(".")[1].startswith("tilt") for name in ours.dof_names])
+    assert np.array_equal(paper.dof_steps, np.ones(12))
+    assert np.array_equal(ours.dof_steps, np.where(tilts, 0.5, 1.0))  # half of each range
+    dofs = np.random.default_rng(3).uniform(*ours.dof_bounds, (16, 12))
+    a, b = paper.state(dofs, seed=0), ours.state(dofs, seed=0)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])

@@ -1,12 +1,12 @@
-# The paper's three agents in an MLP fitted to system1's Zemax samples the way the paper's code fits it
-# (checkpoints/surrogates/system1_zemax_paper.pt: `optics_twin.surrogate fit --recipe paper`), with its goals
-# and its unbounded moves (travel 3), to measure how much of Table 1's gap is the network the agents train in.
-# Same recipe as table1_system1_mlp_paper_protocol.yaml otherwise: 150 000 steps x 0.25 updates per step.
+# The paper's three agents in its environment for system1: an MLP fitted to system1's Zemax samples the way the
+# paper's code fits it (checkpoints/surrogates/system1_zemax_paper.pt: `optics_twin.surrogate fit --recipe paper`),
+# its goals, and its moves: one unit of action moves a DOF 1 mm or 1 degree (beamlines/system1_paper_moves.yaml),
+# unclipped in its code, here to 3x the ranges. 150 000 steps x 0.25 updates per step, no TD-target clip.
 # python -m rl.sweep benchmarks/sweeps/table1_system1_paper_network.yaml --cpus 2
 # Its trials' best.pt are the agent rows of results/table1_system1_paper_network.
 name: table1_system1_paper_network
 base:
-  beamline: beamlines/system1.yaml
+  beamline: beamlines/system1_paper_moves.yaml
   backend: surrogate
   surrogate: checkpoints/surrogates/system1_zemax_paper.pt
   paper_goals: data/reference/system1_zemax.npz
