@@ -72,6 +72,7 @@ def table1_in_the_mlp(
     if environment:
         folder, beamline, surrogate = environment
     machine: tuple[str, ...] = ("--beamline", beamline, "--backend", "surrogate", "--surrogate", surrogate)
+    machine += ("--paper-system", system)
     if paper_goals:
         machine += ("--paper-goals", f"data/reference/{system}_zemax.npz")
     return Table(

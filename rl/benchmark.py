@@ -302,6 +302,12 @@ def build_parser() -> cli.Parser:
     )
     parser.add_argument("--paper-figures", default="data/reference/paper_table1.csv", help="the paper's Table 1 (CSV)")
     parser.add_argument(
+        "--paper-system",
+        metavar="NAME",
+        help="whose rows of --paper-figures to print beside ours (system1 or system2; default: the beamline's name, "
+        "so a variant such as system1_paper_moves.yaml names the system it stands for)",
+    )
+    parser.add_argument(
         "--paper-goals",
         metavar="NPZ",
         type=cli.existing_file,
@@ -444,7 +450,9 @@ def main(argv: list[str] | None = None) -> int:
         title += f", the paper's goals (the state box of {Path(args.paper_goals).name})"
     if args.perturb:
         title += f", perturbed by {Path(args.perturb).name} (machine seed {args.machine_seed})"
-    paper = read_paper_figures(Path(args.paper_figures) if args.paper_figures else None, beamline.name)
+    paper = read_paper_figures(
+        Path(args.paper_figures) if args.paper_figures else None, args.paper_system or beamline.name
+    )
     command = "python -m rl.benchmark " + shlex.join(argv if argv is not None else sys.argv[1:])
     try:  # each file whole or not at all; a full disk is one line
         atomic_write_rows(out / "table.csv", rows)

@@ -47,3 +47,20 @@ def test_list_dry_run_and_a_quick_table(capsys, tmp_path, monkeypatch):
     assert main(["headline", "--into-results", "--quick"]) == 2
     assert main(["model-based-system1", "--quick", "--out", str(tmp_path / "q")]) == 0
     assert (tmp_path / "q" / "table.md").is_file()
+
+
+def test_every_table1_prints_the_papers_figures_beside_ours(tmp_path, monkeypatch):
+    """A Table 1 on a variant of the paper's beamline (system1_paper_moves.yaml) still names the system whose
+    published figures it is compared with, and its committed table prints them."""
+    import optics_twin
+    from rl.benchmark import build_parser, read_paper_figures
+
+    monkeypatch.chdir(REPO)
+    tables = {name: t for name, t in TABLES.items() if t.folder.startswith("table1_")}
+    assert len(tables) >= 5
+    for name, table in tables.items():
+        _, args = command(name, False, tmp_path)
+        parsed = build_parser().parse_args(args)
+        system = parsed.paper_system or optics_twin.load(parsed.beamline).name
+        assert read_paper_figures(REPO / parsed.paper_figures, system), f"{name}: no paper figures for {system}"
+        assert "*paper " in (REPO / "results" / table.folder / "table.md").read_text(), name
