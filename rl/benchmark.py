@@ -416,6 +416,10 @@ def main(argv: list[str] | None = None) -> int:
         )
         task, model, label = build_machine(machine)  # fresh: the pairs are drawn on a new machine
         beamline = task.backend.beamline
+        paper_csv = Path(args.paper_figures) if args.paper_figures else None
+        paper = read_paper_figures(paper_csv, args.paper_system or beamline.name)
+        if args.paper_system and not paper:  # asked for by name: a typo must not print a table without them
+            raise UsageError(f"--paper-system {args.paper_system}: {paper_csv} has no figures for it")
         out = (
             Path(args.out)
             if args.out
@@ -450,9 +454,6 @@ def main(argv: list[str] | None = None) -> int:
         title += f", the paper's goals (the state box of {Path(args.paper_goals).name})"
     if args.perturb:
         title += f", perturbed by {Path(args.perturb).name} (machine seed {args.machine_seed})"
-    paper = read_paper_figures(
-        Path(args.paper_figures) if args.paper_figures else None, args.paper_system or beamline.name
-    )
     command = "python -m rl.benchmark " + shlex.join(argv if argv is not None else sys.argv[1:])
     try:  # each file whole or not at all; a full disk is one line
         atomic_write_rows(out / "table.csv", rows)

@@ -79,6 +79,15 @@ def test_table_has_the_papers_layout_and_prints_paper_figures(tmp_path):
     assert "mean beam measurements" in table
 
 
+def test_a_paper_system_with_no_figures_is_refused_before_any_cell_runs(tmp_path, capsys):
+    out = tmp_path / "typo"
+    argv = ["--beamline", str(SYSTEM1), "--quick", "--paper-system", "sytem1", "--out", str(out)]
+    assert benchmark_main(argv) == 2
+    error = capsys.readouterr().err
+    assert "--paper-system sytem1" in error and "paper_table1.csv" in error
+    assert not (out / "table.md").exists()
+
+
 @pytest.mark.slow
 def test_quick_benchmark_runs_end_to_end(tmp_path):
     out = tmp_path / "quick"
