@@ -38,7 +38,7 @@ from optics_twin.schema import (
     read_beamline,
 )
 from optics_twin.slope_errors import HeightMapped, build_profile
-from optics_twin.source import source_from_spec
+from optics_twin.source import move_to_source_plane, source_from_spec
 from optics_twin.surfaces import SURFACE_TYPES, Surface
 from optics_twin.tracer import DetectorPlane, Mirror, TraceResult, trace
 
@@ -175,6 +175,7 @@ class Beamline:
             if d.is_shape
         ]
         readout = spec.detector.readout or ReadoutSpec()
+        self.centre = readout.centre or "centroid"
         self.readout_scale = np.array(readout.scale, dtype=float)
         self.readout_offset = np.array(readout.offset, dtype=float)
         self.readout_slopes = np.zeros((4, len(self.dofs)))  # (4, D): mm of reported state per DOF unit
@@ -390,6 +391,8 @@ class Beamline:
         key = (n_rays, seed, dtype, device)
         if key not in self._ray_cache:
             o, d = self.source.rays(n_rays, seed)
+            if self.spec.source.waist_after:
+                o = move_to_source_plane(o, d, self.spec.source.direction, self.spec.source.waist_after)
             self._ray_cache[key] = (
                 torch.as_tensor(o.T.copy(), dtype=dtype, device=device),
                 torch.as_tensor(d.T.copy(), dtype=dtype, device=device),
@@ -507,8 +510,24 @@ class Beamline:
         """The spot of a trace of this beamline at ``dofs`` (mm, degrees; for the readout's slopes) as the
         camera ``sensor`` reports it: ``(width, height)`` mm within the file's detector, or None for it."""
         stats = spot_stats(result.u, result.v, self.arrived_on(result, sensor), self.min_arrived(result.u.shape[-1]))
+        if self.centre == "chief_ray":
+            u, v = self.chief_ray_hit(dofs, stats.state.shape[0], stats.state.dtype, stats.state.device)
+            centre = torch.where(stats.valid[:, None], torch.stack([u, v], -1), torch.zeros_like(stats.state[:, :2]))
+            stats.state = torch.cat([centre, stats.state[:, 2:]], -1)
         stats.state = self.reported(stats.state, stats.valid, dofs)
         return stats
+
+    def chief_ray_hit(self, dofs=None, batch: int = 1, dtype=torch.float64, device=None):
+        """Where the source's chief ray (from ``source.position`` along ``source.direction``) meets the
+        detector's plane, ``(u, v)`` each (B,) mm in its local x and y, at DOFs ``dofs`` (B, D) mm and
+        degrees (None: nominal); the readout's centre when ``detector.readout.centre`` is ``chief_ray``."""
+        dofs_t = None if dofs is None else self._as_dofs(dofs, dtype, device)
+        origin = torch.as_tensor(np.asarray(self.spec.source.position, float), dtype=dtype, device=device)[:, None]
+        direction = np.asarray(self.spec.source.direction, float)
+        direction_t = torch.as_tensor(direction / np.linalg.norm(direction), dtype=dtype, device=device)[:, None]
+        mirror_poses, detector_pose = self.poses(dofs_t, None, batch, dtype, device)
+        result = trace(self.mirrors_at(dofs_t), self.detector, origin, direction_t, mirror_poses, detector_pose)
+        return result.u[:, 0], result.v[:, 0]
 
     def state(
         self,
@@ -663,14 +682,18 @@ def physics_hash(spec: BeamlineSpec, profiles: list[str] | None = None) -> str:
     exclude: dict[str, Any] = {"name": True, "description": True, "calibration": True}
     # fields added later hash, when unset, as files written before they existed
     detector: dict[str, Any] = {f: True for f in _LATE_DETECTOR_FIELDS if getattr(spec.detector, f) is None}
-    if spec.detector.readout is not None and spec.detector.readout.dof_slopes is None:
-        detector["readout"] = {"dof_slopes": True}
+    if spec.detector.readout is not None:
+        late = {f: True for f in ("dof_slopes", "centre") if getattr(spec.detector.readout, f) is None}
+        if late:
+            detector["readout"] = late
     if detector:
         exclude["detector"] = detector
     unset = {k: {f for f in _LATE_ELEMENT_FIELDS if getattr(e, f, 0) is None} for k, e in enumerate(spec.elements)}
     unset = {k: fields for k, fields in unset.items() if fields}
     if unset:
         exclude["elements"] = unset
+    if spec.source.waist_after is None:
+        exclude["source"] = {"waist_after": True}
     model = spec.model_dump(mode="json", exclude=exclude, warnings=False)
     if profiles:
         model["height_profiles"] = list(profiles)

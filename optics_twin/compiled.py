@@ -64,6 +64,11 @@ class CompiledStates:
                 f"{beamline.path}: the compiled tracer moves poses linearly only; this beamline has shape DOFs "
                 "or motors that turn elements about their own axes (motion: local): use Beamline.state"
             )
+        if beamline.centre != "centroid":
+            raise BeamlineError(
+                f"{beamline.path}: detector 'readout.centre' {beamline.centre!r}: the compiled tracer reads the "
+                "centroid only; use Beamline.state"
+            )
         self.beamline = beamline
         self.n_rays = n_rays or beamline.n_rays
         self.seed = seed

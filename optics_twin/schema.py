@@ -102,6 +102,10 @@ class ReadoutSpec(_Strict):
     # ``scale * traced + offset``. An empirical, motor-dependent correction of what the camera reports,
     # for a response the geometry does not reproduce (calibration fits it for the semi-axes only).
     dof_slopes: dict[str, Vector4] | None = None
+    # what cx, cy are: the mean of the hits ("centroid", the default, as a camera's moments give it) or
+    # where the source's chief ray meets the sensor ("chief_ray", as a ray tracer's chief-ray readout or
+    # a Gaussian beam's pilot ray gives it; for an aberrated beam the two differ). None: centroid.
+    centre: Literal["centroid", "chief_ray"] | None = None
 
     @field_validator("scale")
     @classmethod
@@ -112,7 +116,8 @@ class ReadoutSpec(_Strict):
 
     def is_identity(self) -> bool:
         no_slopes = not self.dof_slopes or all(v == (0.0, 0.0, 0.0, 0.0) for v in self.dof_slopes.values())
-        return self.scale == (1.0, 1.0, 1.0, 1.0) and self.offset == (0.0, 0.0, 0.0, 0.0) and no_slopes
+        centroid = self.centre in (None, "centroid")
+        return self.scale == (1.0, 1.0, 1.0, 1.0) and self.offset == (0.0, 0.0, 0.0, 0.0) and no_slopes and centroid
 
 
 class DetectorSpec(_Strict):

@@ -54,6 +54,10 @@ SourceSize = Annotated[float, LengthUnits, Field(strict=True, ge=0, le=MAX_APERT
 class _SourceSpec(Strict):
     position: Vector3 = (0.0, 0.0, 0.0)
     direction: Vector3 = (0.0, 0.0, 1.0)
+    # mm along ``direction`` from ``position`` to the plane where the phase space above is given (the
+    # waist): positive, a beam converging to a waist downstream; negative, one diverging from a waist
+    # upstream. Rays start on the plane through ``position`` square to ``direction``. None: 0.
+    waist_after: Annotated[float, LengthUnits, Field(strict=True, allow_inf_nan=False, ge=-1e6, le=1e6)] | None = None
 
     _direction = field_validator("direction")(classmethod(lambda cls, v: _nonzero_direction(v)))
 
@@ -224,6 +228,16 @@ class SynchrotronSource:
 
 
 Source = GaussianBeam | PointSource | SynchrotronSource
+
+
+def move_to_source_plane(origins: np.ndarray, directions: np.ndarray, beam_direction, waist_after: float) -> np.ndarray:
+    """Ray origins ``(N, 3)`` (mm), sampled about the source's position, placed on the waist's plane
+    ``waist_after`` mm further along ``beam_direction`` and carried along their own ``directions`` back
+    to the source's plane (square to the beam through its position)."""
+    e3 = np.asarray(beam_direction, float) / np.linalg.norm(beam_direction)
+    along = directions @ e3  # cosine of each ray with the beam axis, > 0
+    return origins + waist_after * (e3[None, :] - directions / along[:, None])
+
 
 SOURCE_TYPES: dict[str, type] = {"gaussian": GaussianBeam, "point": PointSource, "synchrotron": SynchrotronSource}
 """Source classes keyed by the beamline YAML's source ``type``; each has its ``spec``."""

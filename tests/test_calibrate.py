@@ -334,3 +334,22 @@ def test_calibration_recovers_a_kb_misalignment_and_bender_errors_from_50_measur
     written = result.beamline  # an ordinary beamline file, with its fitted poses written out
     again, _ = written.state(dofs[:5])
     assert np.abs(again - states.numpy()[:5]).max() < 1e-5
+
+
+def test_system1_laid_out_from_its_levers_predicts_the_held_out_samples(reference_dir):
+    # beamlines/system1_levers.yaml: the layout the first-order levers give, no motion matrix, no size
+    # slopes; on the samples its fit held out, the chief ray meets the data's centres within 2 um
+    from optics_twin.beamline import load
+    from optics_twin.calibrate.data import split
+
+    data = np.load(reference_dir / "system1_zemax.npz")
+    params, state = data["params"], data["state"]
+    _, held = split(len(params), 0.1, 0)
+    twin = load(REPO / "beamlines" / "system1_levers.yaml")
+    assert not twin.readout_slopes.any() and all((m == np.eye(6)).all() for m in twin.motion)
+    model, valid = twin.state(params[held])
+    seen = valid & (state[held, 2] > 0)
+    error = np.abs(model[seen] - state[held][seen])
+    assert seen.sum() >= 280
+    assert error[:, :2].mean() < 0.002 and np.median(error[:, :2]) < 1e-4
+    assert (error[:, :2].mean(1) + error[:, 2] + error[:, 3]).mean() < 0.008

@@ -166,3 +166,60 @@ def test_too_few_rays_is_beam_lost_not_nan():
     stats = spot_stats(u, u, arrived, min_rays=3)
     assert not stats.valid.any()
     assert torch.isfinite(stats.state).all() and (stats.state == 0).all()
+
+
+def test_a_beam_given_at_a_waist_downstream_converges_to_it():
+    # waist_after s: the phase space is the waist's, s mm on, and the rays start on the source's plane, so
+    # the 2-sigma radius is sqrt(w0^2 + (theta (z - s))^2) along z, smallest (w0) at z = s
+    w0, theta_deg, s = 0.2, 0.05, 800.0
+    raw = collimated_onto(
+        {"name": "m", "type": "plane", "pose": {"z": 5000}, "aperture": {"diameter": 50}, "fixed": True},
+        {"z": 0},
+        waist=w0,
+        divergence=theta_deg,
+    )
+    raw["source"]["waist_after"] = s
+    o, d = (t.numpy().T for t in make_beamline(raw).rays(2**14))
+    assert np.abs(o[:, 2]).max() < 1e-9  # every ray starts on the source's plane
+    for z in (0.0, 400.0, s, 2000.0):
+        x = o[:, 0] + (z - o[:, 2]) / d[:, 2] * d[:, 0]
+        expected = math.sqrt(w0**2 + (math.tan(math.radians(theta_deg)) * (z - s)) ** 2)
+        assert 2 * x.std() == pytest.approx(expected, rel=2e-3)
+
+
+def test_the_chief_ray_readout_reports_where_the_axial_ray_lands():
+    # a sphere used off-axis (beam 6 mm off its vertex, mirror tilted 5 deg): the beam's coma moves its
+    # centroid away from the chief ray; readout.centre chief_ray reports the chief ray's hit, computed
+    # here by hand from the law of reflection on the sphere
+    mirror = {
+        "name": "m",
+        "type": "concave",
+        "radius": 200.0,
+        "pose": {"y": 6.0, "z": 300, "tilt_x": 5},
+        "facing": "-z",
+        "aperture": {"diameter": 40},
+        "adjust": {"tilt_x": [-1, 1]},
+    }
+    raw = collimated_onto(mirror, {"y": 0, "z": 250}, waist=8.0)
+    centroid = make_beamline(raw)
+    raw["detector"]["readout"] = {"centre": "chief_ray"}
+    chief = make_beamline(raw)
+    for tilt in (0.0, 0.5):
+        a = math.radians(5 + tilt)
+        normal_axis = np.array([0.0, -math.sin(a), math.cos(a)])  # the sphere's axis; facing -z: centre at -R
+        centre = np.array([0.0, 6.0, 300.0]) - 200.0 * normal_axis
+        # the ray x = y = 0 along +z meets the sphere |p - centre| = R on its vertex side, beyond the centre
+        b = -centre[2]
+        c = centre @ centre - 200.0**2
+        z = -b + math.sqrt(b * b - c)
+        p = np.array([0.0, 0.0, z])
+        n = (p - centre) / 200.0
+        d = np.array([0.0, 0.0, 1.0]) - 2 * n[2] * n
+        t = (250.0 - p[2]) / d[2]
+        hit = p + t * d
+        state, valid = chief.state(np.array([[tilt]]))
+        assert valid[0] and state[0, 0] == pytest.approx(hit[0], abs=1e-9)
+        assert state[0, 1] == pytest.approx(hit[1], abs=1e-9)
+        moments, _ = centroid.state(np.array([[tilt]]))
+        assert abs(moments[0, 1] - hit[1]) > 1e-3  # the centroid lies elsewhere: the option matters
+        assert state[0, 2:] == pytest.approx(moments[0, 2:], abs=1e-12)  # the sizes are the same moments

@@ -30,6 +30,7 @@ import torch
 
 from optics_twin.beamline import Beamline
 from optics_twin.ellipse import spot_stats
+from optics_twin.errors import BeamlineError
 from optics_twin.pose import POSE_FIELDS
 from optics_twin.source import GaussianBeam, SynchrotronSource, differentiable_rays, transverse_frame
 from optics_twin.tracer import Mirror, trace
@@ -90,6 +91,14 @@ class CalibrationModel:
         unknown = set(groups) - set(GROUPS)
         if unknown:
             raise ValueError(f"unknown parameter groups {sorted(unknown)}; expected some of {', '.join(GROUPS)}")
+        for field, unsupported in (
+            ("detector 'readout.centre'", beamline.centre != "centroid"),
+            ("source 'waist_after'", bool(beamline.spec.source.waist_after)),
+        ):
+            if unsupported:
+                raise BeamlineError(
+                    f"{beamline.path}: {field}: calibration traces centroids of a source's own plane only"
+                )
         self.beamline, self.groups, self.widths = beamline, tuple(groups), widths
         self.only = tuple(only) if only else None
         self.n_rays = n_rays or beamline.n_rays
