@@ -51,6 +51,7 @@ def test_a_readout_without_dof_slopes_hashes_as_before_the_field_existed():
     )
     model["detector"].pop("facing"), model["detector"].pop("along_beam"), model["detector"]["readout"].pop("dof_slopes")
     model["detector"].pop("square_to_beam")  # fields added later still: unset, they hash as if absent
+    model["detector"]["readout"].pop("centre"), model["source"].pop("waist_after")
     for element in model["elements"]:
         for later in ("along_beam", "grazing", "square_to_beam", "slope_error"):
             element.pop(later)
