@@ -457,7 +457,19 @@ class Beamline:
         origins, directions = self.rays(n_rays, seed, dtype, device)
         mirror_poses, detector_pose = self.poses(dofs_t, offsets, batch, dtype, device)
         mirrors = self.mirrors_at(dofs_t)
-        return trace(mirrors, self.detector, origins, directions, mirror_poses, detector_pose, paths)
+        result = trace(mirrors, self.detector, origins, directions, mirror_poses, detector_pose, paths)
+        if self.centre == "chief_ray":  # the same poses, offsets included
+            result.chief = self._chief_ray_landing(mirrors, mirror_poses, detector_pose)
+        return result
+
+    def _chief_ray_landing(self, mirrors, mirror_poses, detector_pose) -> tuple[torch.Tensor, torch.Tensor]:
+        """``(u, v)`` (B,) mm where the source's chief ray meets the detector's plane at these poses."""
+        dtype, device = mirror_poses.dtype, mirror_poses.device
+        direction = np.asarray(self.spec.source.direction, float)
+        origin = torch.as_tensor(np.asarray(self.spec.source.position, float), dtype=dtype, device=device)[:, None]
+        direction_t = torch.as_tensor(direction / np.linalg.norm(direction), dtype=dtype, device=device)[:, None]
+        result = trace(mirrors, self.detector, origin, direction_t, mirror_poses, detector_pose)
+        return result.u[:, 0], result.v[:, 0]
 
     def check_dtype(self, dtype) -> None:
         """Refuse a precision this beamline cannot be traced in: float32 on grazing-incidence optics."""
@@ -510,9 +522,9 @@ class Beamline:
         """The spot of a trace of this beamline at ``dofs`` (mm, degrees; for the readout's slopes) as the
         camera ``sensor`` reports it: ``(width, height)`` mm within the file's detector, or None for it."""
         stats = spot_stats(result.u, result.v, self.arrived_on(result, sensor), self.min_arrived(result.u.shape[-1]))
-        if self.centre == "chief_ray":
-            u, v = self.chief_ray_hit(dofs, stats.state.shape[0], stats.state.dtype, stats.state.device)
-            centre = torch.where(stats.valid[:, None], torch.stack([u, v], -1), torch.zeros_like(stats.state[:, :2]))
+        if result.chief is not None:
+            centre = torch.stack(result.chief, -1)
+            centre = torch.where(stats.valid[:, None], centre, torch.zeros_like(stats.state[:, :2]))
             stats.state = torch.cat([centre, stats.state[:, 2:]], -1)
         stats.state = self.reported(stats.state, stats.valid, dofs)
         return stats
@@ -522,12 +534,8 @@ class Beamline:
         detector's plane, ``(u, v)`` each (B,) mm in its local x and y, at DOFs ``dofs`` (B, D) mm and
         degrees (None: nominal); the readout's centre when ``detector.readout.centre`` is ``chief_ray``."""
         dofs_t = None if dofs is None else self._as_dofs(dofs, dtype, device)
-        origin = torch.as_tensor(np.asarray(self.spec.source.position, float), dtype=dtype, device=device)[:, None]
-        direction = np.asarray(self.spec.source.direction, float)
-        direction_t = torch.as_tensor(direction / np.linalg.norm(direction), dtype=dtype, device=device)[:, None]
         mirror_poses, detector_pose = self.poses(dofs_t, None, batch, dtype, device)
-        result = trace(self.mirrors_at(dofs_t), self.detector, origin, direction_t, mirror_poses, detector_pose)
-        return result.u[:, 0], result.v[:, 0]
+        return self._chief_ray_landing(self.mirrors_at(dofs_t), mirror_poses, detector_pose)
 
     def state(
         self,

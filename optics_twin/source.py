@@ -15,6 +15,10 @@ Three kinds of source, each a YAML ``type`` registered in :data:`SOURCE_TYPES` w
   (the figures a user copies from SPECTRA or xrt's GeometricSource: ``dx``, ``dz``, ``dxprime``,
   ``dzprime``), independent (no correlation between position and angle at the source point).
 
+Every type also takes ``waist_after`` (mm): its phase space is then the one that far on along the beam
+(a waist downstream: a converging beam), the rays starting on the source's plane
+(:func:`move_to_source_plane`, applied by the beamline that draws the rays).
+
 Sampling is deterministic by default: a scrambled Sobol' sequence with a fixed scramble, mapped
 through the inverse normal CDF, so the same beamline gives the same rays and the same state bit for
 bit (an aligner sees no sampling noise), and the moments converge much faster than with random rays.

@@ -63,6 +63,7 @@ class TraceResult:
     why: torch.Tensor | None = None  # (B, N) int: the reason of each loss, a key of LOSS_REASONS (0: not lost)
     incoming_z: torch.Tensor | None = None  # (B, N): each ray's direction along the detector's local z
     leaving: tuple[torch.Tensor, torch.Tensor] | None = None  # (B, 3, N) points and directions after the last mirror
+    chief: tuple[torch.Tensor, torch.Tensor] | None = None  # (B,) u, v of the source's chief ray, traced alike, mm
 
     def lit_side(self, index: int = 0) -> str | None:
         """Which side of the detector the light that reached its plane came from: "+z", "-z" or None."""

@@ -223,3 +223,6 @@ def test_the_chief_ray_readout_reports_where_the_axial_ray_lands():
         moments, _ = centroid.state(np.array([[tilt]]))
         assert abs(moments[0, 1] - hit[1]) > 1e-3  # the centroid lies elsewhere: the option matters
         assert state[0, 2:] == pytest.approx(moments[0, 2:], abs=1e-12)  # the sizes are the same moments
+        # set as a pose offset (the trace CLI's --set, the viewers), not a DOF: the same chief ray
+        moved = chief.spot(offsets=chief.offsets_from_settings({"m.tilt_x": tilt})).stats.state[0].numpy()
+        assert moved[:2] == pytest.approx(hit[:2], abs=1e-9)
