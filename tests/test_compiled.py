@@ -10,6 +10,7 @@ import torch
 
 import optics_twin
 from optics_twin.compiled import CompiledStates
+from optics_twin.errors import BeamlineError
 from tests.conftest import REPO, committed
 
 pytestmark = pytest.mark.slow  # the inner loop is pytest -m "not slow"
@@ -54,3 +55,13 @@ def test_buckets_keep_each_call_within_64k_rays():
     assert CompiledStates(beamline, n_rays=1024, buckets=(1, 4, 16, 64)).buckets == (1, 4, 16, 64)
     assert CompiledStates(beamline, n_rays=4096, buckets=(1, 4, 16, 64)).buckets == (1, 4, 16)
     assert CompiledStates(beamline, n_rays=2**17, buckets=(4,)).buckets == (1,)
+
+
+def test_a_chief_ray_readout_is_refused_by_the_compiled_tracer_and_by_calibration():
+    from optics_twin.calibrate.model import CalibrationModel
+
+    twin = committed("system1_levers")
+    with pytest.raises(BeamlineError, match="readout.centre"):
+        CompiledStates(twin)
+    with pytest.raises(BeamlineError, match="readout.centre"):
+        CalibrationModel(twin)
