@@ -353,3 +353,17 @@ def test_system1_laid_out_from_its_levers_predicts_the_held_out_samples(referenc
     assert seen.sum() >= 280
     assert error[:, :2].mean() < 0.002 and np.median(error[:, :2]) < 1e-4
     assert (error[:, :2].mean(1) + error[:, 2] + error[:, 3]).mean() < 0.008
+
+
+def test_size_readout_refits_a_file_whose_calibration_block_another_tool_wrote(reference_dir, tmp_path):
+    # benchmarks.levers_layout writes data and split only: the refit and its header work from what is there
+    from optics_twin.calibrate.__main__ import main
+
+    out = tmp_path / "slopes.yaml"
+    data = reference_dir / "system1_zemax.npz"
+    assert (
+        main(["size-readout", str(REPO / "beamlines" / "system1_levers.yaml"), "--data", str(data), "--out", str(out)])
+        == 0
+    )
+    text = out.read_text()
+    assert "dof_slopes" in text and "Held-out (285 samples)" in text

@@ -250,24 +250,32 @@ def _rounded(summary: dict | None):
 def header(raw: dict) -> str:
     """The comment at the top of a calibrated file, from its spec's ``calibration`` block."""
     c = raw["calibration"]
-    held = c.get("held_out")
-    lines = [
-        f"{raw['name']}: calibrated by optics_twin.calibrate on {c['date']}",
-        f"from {c['from']['file']} (physics sha256 {c['from']['physics_sha256'][:12]})",
-        f"to {c['data']['file']} (sha256 {c['data']['sha256'][:12]}, {c['data']['convention']} params),",
-        f"{c['split']['fitted_samples']} samples fitted; fitted: {', '.join(c['fitted']['groups'])} "
-        f"({c['fitted']['parameters']} numbers).",
-    ]
-    if c["split"].get("rows"):
-        start, stop = c["split"]["rows"]
-        lines[3] = f"rows {start}-{stop - 1} of the data file only (one batch of measurements): " + lines[3]
+    held, source, data, split = c.get("held_out"), c.get("from"), c.get("data", {}), c.get("split", {})
+    lines = []
+    if "date" in c:  # a block written by fit; one written by another tool (benchmarks.levers_layout) has less
+        lines.append(f"{raw['name']}: calibrated by optics_twin.calibrate on {c['date']}")
+    if source:
+        lines.append(f"from {source['file']} (physics sha256 {source['physics_sha256'][:12]})")
+    if data:
+        ending = "," if "fitted" in c else "."
+        lines.append(f"to {data['file']} (sha256 {data['sha256'][:12]}, {data['convention']} params){ending}")
+    if "fitted" in c:
+        fitted = (
+            f"{split.get('fitted_samples', '?')} samples fitted; fitted: {', '.join(c['fitted']['groups'])} "
+            f"({c['fitted']['parameters']} numbers)."
+        )
+        if split.get("rows"):
+            start, stop = split["rows"]
+            fitted = f"rows {start}-{stop - 1} of the data file only (one batch of measurements): " + fitted
+        lines.append(fitted)
     size = c.get("size_readout")
     if held:
         geometry = (size or {}).get("geometry_only_held_out")
+        drawing = c.get("drawing_held_out")
         lines.append(
             f"Held-out ({held['scored']} samples): mean WMAE {held['wmae_mean']:.4f} mm"
             + (f" ({geometry['wmae_mean']:.4f} without the size readout's dof_slopes)" if geometry else "")
-            + f"; the drawing: {c['drawing_held_out']['wmae_mean']:.4f} mm."
+            + (f"; the drawing: {drawing['wmae_mean']:.4f} mm." if drawing else ".")
         )
     if size:
         lines.append("detector.readout.dof_slopes is an empirical size correction fitted to the data, not geometry.")
