@@ -14,7 +14,9 @@
    the semi-axes (2-sigma widths of the traced hits) of the first ``--size-samples`` training samples.
 
 Prints each step's held-out MAE (mm) on the split ``optics_twin.calibrate`` uses (10 %, seed 0).
-``--samples N`` fits on the first N training samples only. Lengths mm, angles degrees.
+``--samples N`` fits on the first N training samples only. ``--transfer-part N`` fits on the sim-to-real
+protocol's calibration part of N samples instead (:mod:`rl.transfer`, split seed 20261214) and scores on
+its machine part, which nothing else of the fit sees. Lengths mm, angles degrees.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from optics_twin.beamline import Beamline
 from optics_twin.calibrate.data import split
 from optics_twin.pose import rotation_matrix, tilts_from_rotation
 from optics_twin.schema import parse_beamline
+from rl.transfer.protocol import SPLIT_SEED, split_indices
 
 DOFS = [f"{m}.{f}" for m in ("m1", "m2") for f in ("x", "y", "z", "tilt_x", "tilt_y", "tilt_z")]
 GEOMETRY = ["D1", "L", "R1", "R2", "m1_dtx", "m1_dty", "m2_dtx", "m2_dty", "cam_u", "cam_v"]
@@ -47,7 +50,7 @@ HEADER = """\
 # to -z, m2 (R ~300) by 90 degrees to -x, the camera ~90 mm on reads global -z as x and +y as y. Motors
 # move the pose numbers in the global frame (Zemax's object placement), tilts x, new y, new z, about the
 # vertex. Written by: python -m benchmarks.levers_layout {data} --out {out}{extra}
-# Held out ({held} samples, split 10 %, seed 0): {figures}
+# Held out ({held} samples, {split}): {figures}
 """
 
 
@@ -126,46 +129,37 @@ def levers(params: np.ndarray, state: np.ndarray) -> dict:
     return {"D1": d1, "L": length, "R1": r1, "R2": r2}
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("data", help="system1's samples (.npz with params and state)")
-    parser.add_argument("--out", required=True, help="beamline YAML to write")
-    parser.add_argument("--samples", type=int, default=None, help="fit on the first N training samples only")
-    parser.add_argument("--size-samples", type=int, default=300, help="training samples the beam is fitted on")
-    args = parser.parse_args(argv)
-    data = np.load(args.data)
-    params, state = data["params"], data["state"]
-    train, held = split(len(params), 0.1, 0, max_samples=args.samples)
-    whole = (np.abs(state[:, 0]) < 2.5) & (np.abs(state[:, 1]) < 2.0) & (state[:, 2] > 0)  # spot on the sensor
-    fit_rows, size_rows = train[whole[train]], train[whole[train]][: args.size_samples]
-    scored = held[state[held, 2] > 0]
-    start = time.perf_counter()
+def whole_spots(state: np.ndarray) -> np.ndarray:
+    """Which samples' spots lie whole on the sensor (the rows the layout is fitted on)."""
+    return (np.abs(state[:, 0]) < 2.5) & (np.abs(state[:, 1]) < 2.0) & (state[:, 2] > 0)
 
-    def held_out(raw, tag):
-        model, valid = build(raw).state(params[scored])
-        e = np.abs(model - state[scored])
-        wmae = (e[:, :2].mean(1) + e[:, 2] + e[:, 3]).mean()
-        mae = " ".join(f"{k} {v:.5f}" for k, v in zip(("cx", "cy", "a", "b"), e.mean(0), strict=True))
-        print(f"{tag}: held-out MAE {mae}  WMAE {wmae:.5f} mm ({time.perf_counter() - start:.0f} s)", flush=True)
-        return e, wmae
 
-    first = levers(params[fit_rows], state[fit_rows])
+def fit_layout(params: np.ndarray, state: np.ndarray, size_samples: int = 300, report=None) -> dict:
+    """The beamline file (as a dict) laid out from the levers of samples ``params`` (n, 12) mm and degrees,
+    ``state`` (n, 4) mm and fitted to them: geometry to the centres of the whole spots, the beam to the
+    semi-axes of the first ``size_samples`` of those. ``report(raw, tag)``, if given, is called after
+    each step (the levers alone, then everything fitted)."""
+    whole = whole_spots(state)
+    fit_params, fit_state = params[whole], state[whole]
+    first = levers(fit_params, fit_state)
     print("from the levers: " + ", ".join(f"{k} {v:.2f} mm" for k, v in first.items()), flush=True)
     geometry = dict.fromkeys(GEOMETRY, 0.0) | first
-    held_out(raw_beamline(geometry), "levers only")
+    if report:
+        report(raw_beamline(geometry), "levers only")
 
     def centres(values):
         g = dict(zip(GEOMETRY, values, strict=True))
-        u, v = build(raw_beamline(g)).chief_ray_hit(params[fit_rows], len(fit_rows))
-        return np.r_[u.numpy() - state[fit_rows, 0], v.numpy() - state[fit_rows, 1]]
+        u, v = build(raw_beamline(g)).chief_ray_hit(fit_params, len(fit_params))
+        return np.r_[u.numpy() - fit_state[:, 0], v.numpy() - fit_state[:, 1]]
 
     fitted = least_squares(centres, [geometry[k] for k in GEOMETRY], x_scale="jac", max_nfev=400)
     geometry = dict(zip(GEOMETRY, fitted.x, strict=True))
     print("geometry fitted: " + ", ".join(f"{k} {v:.4f}" for k, v in geometry.items()), flush=True)
+    size_params, size_state = fit_params[:size_samples], fit_state[:size_samples]
 
     def sizes(values):
-        model, _ = build(raw_beamline(geometry, dict(zip(BEAM, values, strict=True)))).state(params[size_rows])
-        return np.r_[model[:, 2] - state[size_rows, 2], model[:, 3] - state[size_rows, 3]]
+        model, _ = build(raw_beamline(geometry, dict(zip(BEAM, values, strict=True)))).state(size_params)
+        return np.r_[model[:, 2] - size_state[:, 2], model[:, 3] - size_state[:, 3]]
 
     best = None
     for waist_after in (1000.0, 6000.0, -6000.0):  # converging and diverging starts
@@ -176,20 +170,68 @@ def main(argv=None) -> int:
     beam = dict(zip(BEAM, best.x, strict=True))
     print("beam fitted: " + ", ".join(f"{k} {v:.6g}" for k, v in beam.items()), flush=True)
     raw = raw_beamline(geometry, beam)
-    e, wmae = held_out(raw, "levers, geometry and beam fitted")
-    raw["calibration"] = {
-        "data": {
-            "file": str(args.data),
-            "sha256": hashlib.sha256(Path(args.data).read_bytes()).hexdigest(),
-            "convention": "offsets",
-        },
-        "split": {"holdout": 0.1, "seed": 0, "max_samples": args.samples},
-    }
+    if report:
+        report(raw, "levers, geometry and beam fitted")
+    return raw
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("data", help="system1's samples (.npz with params and state)")
+    parser.add_argument("--out", required=True, help="beamline YAML to write")
+    parser.add_argument("--samples", type=int, default=None, help="fit on the first N training samples only")
+    parser.add_argument("--size-samples", type=int, default=300, help="training samples the beam is fitted on")
+    parser.add_argument(
+        "--transfer-part", type=int, metavar="N", help="fit on rl.transfer's N-sample calibration part instead"
+    )
+    args = parser.parse_args(argv)
+    if args.transfer_part and args.samples:
+        parser.error("--samples and --transfer-part choose the fitted rows two ways: give one")
+    data = np.load(args.data)
+    params, state = data["params"], data["state"]
+    if args.transfer_part:  # the protocol's machine part is scored, never fitted
+        train, held = split_indices(len(params), args.transfer_part, SPLIT_SEED)
+    else:
+        train, held = split(len(params), 0.1, 0, max_samples=args.samples)
+    scored = held[state[held, 2] > 0]
+    start = time.perf_counter()
+    errors = {}
+
+    def held_out(raw, tag):
+        model, valid = build(raw).state(params[scored])
+        e = np.abs(model - state[scored])
+        errors["e"], errors["wmae"] = e, (e[:, :2].mean(1) + e[:, 2] + e[:, 3]).mean()
+        mae = " ".join(f"{k} {v:.5f}" for k, v in zip(("cx", "cy", "a", "b"), e.mean(0), strict=True))
+        print(
+            f"{tag}: held-out MAE {mae}  WMAE {errors['wmae']:.5f} mm ({time.perf_counter() - start:.0f} s)", flush=True
+        )
+
+    raw = fit_layout(params[train], state[train], args.size_samples, held_out)
+    e, wmae = errors["e"], errors["wmae"]
+    digest = hashlib.sha256(Path(args.data).read_bytes()).hexdigest()
+    if args.transfer_part:  # as rl.transfer names (and hashes) its calibration part
+        label = f"{args.data} [calibration part of split {SPLIT_SEED}]"
+        digest = hashlib.sha256(digest.encode() + train.tobytes()).hexdigest()
+        raw["calibration"] = {
+            "data": {"file": label, "sha256": digest, "convention": "offsets"},
+            "split": {"holdout": 0.0, "seed": 0, "max_samples": None, "train_samples": len(train)},
+        }
+    else:
+        raw["calibration"] = {
+            "data": {"file": str(args.data), "sha256": digest, "convention": "offsets"},
+            "split": {"holdout": 0.1, "seed": 0, "max_samples": args.samples},
+        }
     extra = f" --samples {args.samples}" if args.samples else ""
+    extra += f" --transfer-part {args.transfer_part}" if args.transfer_part else ""
     extra += f" --size-samples {args.size_samples}" if args.size_samples != 300 else ""
     figures = f"centres {e[:, 0].mean():.4f} / {e[:, 1].mean():.4f}, a {e[:, 2].mean():.4f}, b {e[:, 3].mean():.4f}"
     header = HEADER.format(
-        data=args.data, out=args.out, extra=extra, held=len(scored), figures=f"{figures}, WMAE {wmae:.4f} mm"
+        data=args.data,
+        out=args.out,
+        extra=extra,
+        held=len(scored),
+        split=f"rl.transfer's machine part, split {SPLIT_SEED}" if args.transfer_part else "split 10 %, seed 0",
+        figures=f"{figures}, WMAE {wmae:.4f} mm",
     )
     Path(args.out).write_text(header + yaml.safe_dump(raw, sort_keys=False))
     print(f"wrote {args.out}")

@@ -355,6 +355,19 @@ def test_system1_laid_out_from_its_levers_predicts_the_held_out_samples(referenc
     assert (error[:, :2].mean(1) + error[:, 2] + error[:, 3]).mean() < 0.008
 
 
+def test_the_transfer_levers_twin_was_fitted_on_the_calibration_part_only(reference_dir):
+    # beamlines/system1_levers_300.yaml names, and hashes, exactly rl.transfer's calibration part: the
+    # machine part its agents and aligners are judged on was never fitted
+    from optics_twin.beamline import load
+    from rl.transfer.protocol import Paths, split_parts
+
+    _, calibration_part, _ = split_parts(Paths("system1", 300))
+    twin = load(REPO / "beamlines" / "system1_levers_300.yaml")
+    block = twin.spec.calibration
+    assert block["data"]["sha256"] == calibration_part.sha256
+    assert block["split"]["train_samples"] == 300 and block["split"]["holdout"] == 0.0
+
+
 def test_size_readout_refits_a_file_whose_calibration_block_another_tool_wrote(reference_dir, tmp_path):
     # benchmarks.levers_layout writes data and split only: the refit and its header work from what is there
     from optics_twin.calibrate.__main__ import main
