@@ -16,7 +16,10 @@ that calibrated file, not fitted again, and the others are fitted on the samples
 measurement batch: system2's file holds three, docs/experiments.md). The calibrated twin is also
 scored with its camera's lost threshold fitted on the same samples (``optics_twin.calibrate.lost_threshold``)
 and, with ``--apertures`` (``--shape ELEMENT=SHAPE`` as for ``calibrate apertures``), at the largest N with its
-apertures fitted too (``optics_twin.calibrate.apertures``).
+apertures fitted too (``optics_twin.calibrate.apertures``). With ``--levers`` (system1 only) each N also
+fits the twin laid out from the samples' levers (``benchmarks.levers_layout``: chief-ray centres, no motion
+matrix, no size slopes; its beam on up to 1000 of the N), and the same twin with an empirical size readout
+fitted on the N too (``optics_twin.calibrate.size_readout``): what the slopes still buy on top of it.
 Prints and writes ``table.md``/``table.csv`` (MAE per component, mean WMAE, fractions within 0.01/0.05/0.1
 mm, how many of the samples the data lost the model says lost, and how many of those with a spot),
 ``data_efficiency.png`` (held-out WMAE against N) and ``command.txt``. Also estimates an upper bound of
@@ -39,14 +42,16 @@ import torch
 import optics_twin
 from benchmarks.polynomial_fits import linear_fit, quadratic_huber_fit, quadratic_ridge_fit
 from optics_twin import cli
+from optics_twin.beamline import Beamline
 from optics_twin.calibrate import FitSettings, calibrate, predict, training_rows
 from optics_twin.calibrate.apertures import fit_apertures, with_apertures
 from optics_twin.calibrate.data import split
 from optics_twin.calibrate.errors import error_summary
 from optics_twin.calibrate.lost_threshold import fit_lost_threshold, with_lost_threshold
-from optics_twin.calibrate.size_readout import without_slopes
+from optics_twin.calibrate.size_readout import fit_size_readout, without_slopes, write_size_readout
 from optics_twin.errors import OpticsTwinError, UsageError, error_exit
 from optics_twin.reference import read_dataset
+from optics_twin.schema import parse_beamline
 from optics_twin.surrogate import FitConfig, Surrogate
 from optics_twin.surrogate import fit as fit_mlp
 
@@ -54,7 +59,10 @@ POLYNOMIALS = {"linear": linear_fit, "quadratic, ridge": quadratic_ridge_fit, "q
 LOST = "calibrated, lost threshold"
 APERTURES = "calibrated, apertures"
 MIN_LOST = 10  # the lost threshold is fitted only on rows holding at least this many of the data's losses
+LEVERS, LEVERS_SLOPES = "levers twin", "levers twin + size slopes"
 MODELS = ("calibrated twin", LOST, APERTURES, "calibrated, geometry only", *POLYNOMIALS, "MLP (paper)")
+MODELS += (LEVERS, LEVERS_SLOPES)
+LEVERS_SIZE_SAMPLES = 1000  # the beam's five numbers need no more (beamlines/system1_levers.yaml)
 
 
 def mlp_fit(beamline, dofs, states, valid, seed):
@@ -63,6 +71,14 @@ def mlp_fit(beamline, dofs, states, valid, seed):
     checkpoint = fit_mlp(dofs, states, valid, beamline, config, {"kind": "benchmark"})
     model = Surrogate(checkpoint)
     return model.predict
+
+
+def levers_twin(dofs: np.ndarray, states: np.ndarray) -> Beamline:
+    """system1 laid out from the levers of these samples and fitted to them (``benchmarks.levers_layout``)."""
+    from benchmarks.levers_layout import build, fit_layout
+
+    states = np.where(np.isfinite(states), states, 0.0)  # lost samples: not whole spots, never fitted
+    return build(fit_layout(dofs, states, LEVERS_SIZE_SAMPLES))
 
 
 def noise_floor(dofs, states, valid, low, high) -> np.ndarray:
@@ -96,6 +112,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--restarts", type=int, default=FitSettings.restarts)
     parser.add_argument("--apertures", action="store_true", help="also fit the apertures, at the largest N")
+    parser.add_argument(
+        "--levers", action="store_true", help="also the twin laid out from system1's levers, fitted on each N"
+    )
     parser.add_argument("--shape", type=cli.element_shape, action="append", default=[], metavar="ELEMENT=SHAPE")
     return parser
 
@@ -145,10 +164,23 @@ def main(argv=None) -> int:
         score(APERTURES, len(fitted_rows), predict(with_lost_threshold(cut, fit.fraction), data.dofs[held]), 0.0)
         rows[-1].update(seconds=round(time.perf_counter() - t, 1), min_arrived_fraction=fit.fraction)
 
+    def score_levers(d, s, v):  # the layout of benchmarks.levers_layout, fitted on these samples
+        t = time.perf_counter()
+        twin = levers_twin(d, s)
+        seconds = time.perf_counter() - t
+        score(LEVERS, len(d), predict(twin, data.dofs[held]), seconds)
+        t = time.perf_counter()
+        fit = fit_size_readout(twin, d, s, v)
+        raw = write_size_readout(twin.spec.model_dump(mode="json", exclude_none=True, warnings=False), twin, fit)
+        sloped = Beamline(parse_beamline(raw, "<levers + slopes>"), "<levers + slopes>")
+        score(LEVERS_SLOPES, len(d), predict(sloped, data.dofs[held]), seconds + time.perf_counter() - t)
+
     score("drawing", 0, predict(beamline, data.dofs[held]), 0.0)
     for n in sizes:
         rows_n = train[:n]
         d, s, v = data.dofs[rows_n], data.states[rows_n], data.valid[rows_n]
+        if args.levers:
+            score_levers(d, s, v)
         for name, fit in POLYNOMIALS.items():
             t = time.perf_counter()
             score(name, n, fit(d, s, v, low, high)(data.dofs[held]), time.perf_counter() - t)
@@ -257,7 +289,7 @@ def plot(path: Path, rows: list[dict], name: str, floor: float) -> None:
 
     fig = Figure(figsize=(6.5, 4))
     ax = fig.subplots()
-    styles = zip(MODELS, ("o-", "x-", "*", "o:", "s--", "d--", "D-", "^:"), strict=True)
+    styles = zip(MODELS, ("o-", "x-", "*", "o:", "s--", "d--", "D-", "^:", "P-", "P:"), strict=True)
     for method, style in styles:
         points = sorted((r["samples"], r["wmae_mean"]) for r in rows if r["method"] == method)
         if not points:

@@ -25,6 +25,7 @@ from optics_twin.errors import UsageError, error_exit
 
 AGENTS = "checkpoints/agents"
 S1_CALIBRATED = "beamlines/system1_calibrated_300.yaml"
+S1_LEVERS = "beamlines/system1_levers_300.yaml"  # laid out from the levers of the same 300 samples
 S2_CALIBRATED = "beamlines/system2_calibrated_300.yaml"
 
 
@@ -244,6 +245,7 @@ TABLES: dict[str, Table] = {
         "rl.transfer",
         ("matrix", "--system", "system1", "--pairs", "200", "--max-k", "10", "--models")
         + (
+            f"model-based, levers twin (300 samples) as model={S1_LEVERS}",
             f"model-based, calibrated twin as model={S1_CALIBRATED}",
             "model-based, nominal twin as model=beamlines/system1.yaml",
         ),
@@ -271,7 +273,7 @@ TABLES: dict[str, Table] = {
         "calibration/system1",
         "benchmarks.calibration_report",
         ("beamlines/system1.yaml", "data/reference/system1_zemax.npz", "--sizes")
-        + ("25", "50", "100", "200", "500", "1000", "all", "--restarts", "0"),
+        + ("25", "50", "100", "200", "500", "1000", "all", "--restarts", "0", "--levers"),
         ("beamlines/system1.yaml", "data/reference/system1_zemax.npz", "--sizes", "25", "--restarts", "0"),
         "how the calibrated twin, fitted polynomials and the paper's MLP predict held-out samples, against N",
     ),
@@ -349,6 +351,16 @@ def command(name: str, quick: bool, out: Path) -> tuple[str, list[str]]:
     return table.module, args
 
 
+def takes_overwrite(parser: argparse.ArgumentParser, args: list[str]) -> bool:
+    """Whether the command ``args`` of ``parser`` has ``--overwrite`` (on the subcommand they name, if any)."""
+    if "--overwrite" in parser._option_string_actions:
+        return True
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction) and args and args[0] in action.choices:
+            return takes_overwrite(action.choices[args[0]], args[1:])
+    return False
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.reproduce", description=__doc__.split("\n\n")[0])
     parser.add_argument("name", choices=["list", *TABLES], help="a table's name, or 'list'")
@@ -371,7 +383,7 @@ def main(argv: list[str] | None = None) -> int:
     default = Path("runs/reproduce") / (args.name + ("_quick" if args.quick else ""))
     out = Path("results") / table.folder if args.into_results else Path(args.out or default)
     module, command_args = command(args.name, args.quick, out)
-    if out.is_dir() and "--overwrite" in importlib.import_module(module).build_parser()._option_string_actions:
+    if out.is_dir() and takes_overwrite(importlib.import_module(module).build_parser(), command_args):
         command_args = [*command_args, "--overwrite"]  # regenerating a table is what this command is for
     for sweep in table.sweeps if not args.quick else ():
         print(f"first: python -m rl.sweep {sweep}")

@@ -48,3 +48,18 @@ def test_report_with_apertures_scores_the_twin_with_its_apertures_fitted(tmp_pat
         return float(row["lost_said_lost"]) - float(row["spot_said_lost"])
 
     assert right(rows["calibrated, apertures"]) > right(rows["calibrated, lost threshold"]) + 0.05
+
+
+def test_the_levers_twin_from_25_samples_predicts_better_than_every_fit(reference_dir, tmp_path):
+    # --levers: system1 laid out from the levers of 25 samples (benchmarks.levers_layout), and the same with
+    # size slopes fitted on them; held out, both beat the polynomials and the MLP fitted to those 25
+    from tests.conftest import REPO
+
+    out = tmp_path / "levers"
+    argv = [str(REPO / "beamlines" / "system1.yaml"), str(reference_dir / "system1_zemax.npz"), "--out", str(out)]
+    assert main([*argv, "--sizes", "25", "--restarts", "0", "--levers"]) == 0
+    wmae = {r["method"]: float(r["wmae_mean"]) for r in csv.DictReader(open(out / "table.csv"))}
+    assert wmae["levers twin"] < 0.008  # mm (0.0073 measured 2026-12-25)
+    others = ("linear", "quadratic, ridge", "quadratic, Huber", "MLP (paper)", "calibrated twin")
+    assert wmae["levers twin"] < 0.5 * min(wmae[k] for k in others)
+    assert wmae["levers twin + size slopes"] < 0.012

@@ -64,3 +64,14 @@ def test_every_table1_prints_the_papers_figures_beside_ours(tmp_path, monkeypatc
         system = parsed.paper_system or optics_twin.load(parsed.beamline).name
         assert read_paper_figures(REPO / parsed.paper_figures, system), f"{name}: no paper figures for {system}"
         assert "*paper " in (REPO / "results" / table.folder / "table.md").read_text(), name
+
+
+def test_regenerating_a_table_passes_overwrite_to_the_subcommand_that_takes_it():
+    # rl.transfer's --overwrite is its matrix subcommand's, not the top-level parser's
+    from benchmarks.reproduce import takes_overwrite
+    from rl.transfer import build_parser as transfer_parser
+
+    for name in ("transfer-system1-model-based", "model-based-system1"):
+        module, args = command(name, False, REPO / "results" / TABLES[name].folder)
+        assert takes_overwrite(importlib.import_module(module).build_parser(), args), name
+    assert not takes_overwrite(transfer_parser(), ["judges", "--system", "system1"])

@@ -152,6 +152,7 @@ def test_the_machine_twin_is_fitted_on_the_machine_part_only_and_judges_the_matr
     judged = {r["model"]: r for r in judges_report(Paths("system1", 300), limit=60)}
     assert judged["machine stand-in (twin)"]["rows"] == "the MLP's held-out rows"  # one seeded tenth for both judges
     assert judged["machine stand-in (twin)"]["wmae_mean"] < judged["drawing"]["wmae_mean"]
+    assert judged["levers twin"]["wmae_mean"] < 0.5 * judged["calibrated twin"]["wmae_mean"]  # both from 300 samples
     twin = load(target)
     assert twin.dof_names == committed("system1").dof_names
     out = tmp_path / "matrix"

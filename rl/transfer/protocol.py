@@ -48,6 +48,12 @@ class Paths:
         return Path("beamlines") / f"{self.system}_calibrated_{self.calibration_samples}.yaml"
 
     @property
+    def levers(self) -> Path:
+        """The layout read from the calibration part's levers (``benchmarks.levers_layout --transfer-part``),
+        where one is committed (system1)."""
+        return Path("beamlines") / f"{self.system}_levers_{self.calibration_samples}.yaml"
+
+    @property
     def machine(self) -> Path:
         return Path("checkpoints") / "surrogates" / f"{self.system}_machine.pt"
 
@@ -114,9 +120,10 @@ def prepare_machine_twin(paths: Paths, seed: int = 0, quick: bool = False) -> di
 
 
 def judges_report(paths: Paths, limit: int | None = None) -> list[dict]:
-    """How well each environment predicts machine samples it never saw (mm): the drawing and the calibrated
-    twin on the whole machine part, the MLP stand-in on its own held-out rows, the machine twin on its held-out
-    tenth (``limit``: only the first rows of each, for quick checks). A judge whose error is near epsilon
+    """How well each environment predicts machine samples it never saw (mm): the drawing, the calibrated
+    twin and (where committed) the levers twin on the whole machine part, the MLP stand-in on its own
+    held-out rows, the machine twin on its held-out tenth (``limit``: only the first rows of each, for
+    quick checks). A judge whose error is near epsilon
     cannot tell an agent that reached epsilon from one that did not."""
     from optics_twin.calibrate import training_rows
     from optics_twin.calibrate.errors import error_summary
@@ -128,6 +135,10 @@ def judges_report(paths: Paths, limit: int | None = None) -> list[dict]:
         ("drawing", paths.beamline, RaytraceBackend(nominal), everything, "the machine part"),
         ("calibrated twin", paths.calibrated, RaytraceBackend(load(paths.calibrated)), everything, "the machine part"),
     ]
+    if paths.levers.is_file():
+        judged.append(
+            ("levers twin", paths.levers, RaytraceBackend(load(paths.levers)), everything, "the machine part")
+        )
     mlp_rows = None
     if paths.machine.is_file():
         held = load_surrogate(paths.machine).checkpoint["heldout"]
