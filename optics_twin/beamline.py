@@ -464,12 +464,16 @@ class Beamline:
 
     def _chief_ray_landing(self, mirrors, mirror_poses, detector_pose) -> tuple[torch.Tensor, torch.Tensor]:
         """``(u, v)`` (B,) mm where the source's chief ray meets the detector's plane at these poses."""
-        dtype, device = mirror_poses.dtype, mirror_poses.device
+        origin, direction = self.chief_ray_start(mirror_poses.dtype, mirror_poses.device)
+        result = trace(mirrors, self.detector, origin, direction, mirror_poses, detector_pose)
+        return result.u[:, 0], result.v[:, 0]
+
+    def chief_ray_start(self, dtype=torch.float64, device=None) -> tuple[torch.Tensor, torch.Tensor]:
+        """The source's chief ray as a one-ray bundle: origin (3, 1) mm at ``source.position`` and unit
+        direction (3, 1) along ``source.direction``, as the tracer takes rays."""
         direction = np.asarray(self.spec.source.direction, float)
         origin = torch.as_tensor(np.asarray(self.spec.source.position, float), dtype=dtype, device=device)[:, None]
-        direction_t = torch.as_tensor(direction / np.linalg.norm(direction), dtype=dtype, device=device)[:, None]
-        result = trace(mirrors, self.detector, origin, direction_t, mirror_poses, detector_pose)
-        return result.u[:, 0], result.v[:, 0]
+        return origin, torch.as_tensor(direction / np.linalg.norm(direction), dtype=dtype, device=device)[:, None]
 
     def check_dtype(self, dtype) -> None:
         """Refuse a precision this beamline cannot be traced in: float32 on grazing-incidence optics."""

@@ -64,17 +64,13 @@ class CompiledStates:
                 f"{beamline.path}: the compiled tracer moves poses linearly only; this beamline has shape DOFs "
                 "or motors that turn elements about their own axes (motion: local): use Beamline.state"
             )
-        if beamline.centre != "centroid":
-            raise BeamlineError(
-                f"{beamline.path}: detector 'readout.centre' {beamline.centre!r}: the compiled tracer reads the "
-                "centroid only; use Beamline.state"
-            )
         self.beamline = beamline
         self.n_rays = n_rays or beamline.n_rays
         self.seed = seed
         self.dtype = dtype
         self.device = torch.device(device or "cpu")
         self._origins, self._directions = beamline.rays(self.n_rays, seed, dtype, self.device)
+        self._chief = beamline.chief_ray_start(dtype, self.device) if beamline.centre == "chief_ray" else None
         self._nominal, self._selection = beamline.pose_tensors(dtype, self.device)
         self._min_rays = beamline.min_arrived(self.n_rays)
         self.buckets = tuple(int(b) for b in buckets if b * self.n_rays <= _RAYS_PER_CALL) or (1,)
@@ -92,7 +88,12 @@ class CompiledStates:
             self.beamline.mirrors, self.beamline.detector, self._origins, self._directions, poses[:, :-1], poses[:, -1]
         )
         stats = spot_stats(result.u, result.v, result.arrived, self._min_rays)
-        return stats.state, stats.valid
+        if self._chief is None:
+            return stats.state, stats.valid
+        chief = trace(self.beamline.mirrors, self.beamline.detector, *self._chief, poses[:, :-1], poses[:, -1])
+        centre = torch.stack([chief.u[:, 0], chief.v[:, 0]], -1)  # the readout's centre: the chief ray's landing
+        centre = torch.where(stats.valid[:, None], centre, torch.zeros_like(centre))
+        return torch.cat([centre, stats.state[:, 2:]], -1), stats.valid
 
     def __call__(self, dofs):
         """Spot states for DOF vectors ``dofs`` (n, D) or (D,) (mm, degrees): ``(states (n, 4) mm, valid (n,))``.

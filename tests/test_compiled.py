@@ -16,7 +16,7 @@ from tests.conftest import REPO, committed
 pytestmark = pytest.mark.slow  # the inner loop is pytest -m "not slow"
 
 
-@pytest.mark.parametrize("name", ["system1.yaml", "system2_calibrated_300.yaml"])
+@pytest.mark.parametrize("name", ["system1.yaml", "system2_calibrated_300.yaml", "system1_levers.yaml"])
 def test_compiled_states_equal_the_eager_tracers(name):
     beamline = optics_twin.load(REPO / "beamlines" / name)
     fast = CompiledStates(beamline, n_rays=256, buckets=(4,))
@@ -57,11 +57,9 @@ def test_buckets_keep_each_call_within_64k_rays():
     assert CompiledStates(beamline, n_rays=2**17, buckets=(4,)).buckets == (1,)
 
 
-def test_a_chief_ray_readout_is_refused_by_the_compiled_tracer_and_by_calibration():
+def test_a_chief_ray_readout_is_refused_by_calibration():
+    # system1_levers.yaml (readout.centre chief_ray) compiles: the equality test above covers it
     from optics_twin.calibrate.model import CalibrationModel
 
-    twin = committed("system1_levers")
     with pytest.raises(BeamlineError, match="readout.centre"):
-        CompiledStates(twin)
-    with pytest.raises(BeamlineError, match="readout.centre"):
-        CalibrationModel(twin)
+        CalibrationModel(committed("system1_levers"))
