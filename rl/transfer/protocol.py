@@ -123,8 +123,8 @@ def judges_report(paths: Paths, limit: int | None = None) -> list[dict]:
     """How well each environment predicts machine samples it never saw (mm): the drawing, the calibrated
     twin and (where committed) the levers twin on the whole machine part, the MLP stand-in on its own
     held-out rows, the machine twin on its held-out tenth (``limit``: only the first rows of each, for
-    quick checks). A judge whose error is near epsilon
-    cannot tell an agent that reached epsilon from one that did not."""
+    quick checks). A judge whose error is near epsilon cannot tell an agent that reached epsilon from one
+    that did not."""
     from optics_twin.calibrate import training_rows
     from optics_twin.calibrate.errors import error_summary
     from optics_twin.surrogate import load as load_surrogate
