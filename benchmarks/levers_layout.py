@@ -37,7 +37,7 @@ from optics_twin.beamline import Beamline
 from optics_twin.calibrate.data import split
 from optics_twin.pose import rotation_matrix, tilts_from_rotation
 from optics_twin.schema import parse_beamline
-from rl.transfer.protocol import SPLIT_SEED, split_indices
+from rl.transfer.protocol import SPLIT_SEED, part_sha256, split_indices
 
 DOFS = [f"{m}.{f}" for m in ("m1", "m2") for f in ("x", "y", "z", "tilt_x", "tilt_y", "tilt_z")]
 GEOMETRY = ["D1", "L", "R1", "R2", "m1_dtx", "m1_dty", "m2_dtx", "m2_dty", "cam_u", "cam_v"]
@@ -211,7 +211,7 @@ def main(argv=None) -> int:
     digest = hashlib.sha256(Path(args.data).read_bytes()).hexdigest()
     if args.transfer_part:  # as rl.transfer names (and hashes) its calibration part
         label = f"{args.data} [calibration part of split {SPLIT_SEED}]"
-        digest = hashlib.sha256(digest.encode() + train.tobytes()).hexdigest()
+        digest = part_sha256(digest, train)
         raw["calibration"] = {
             "data": {"file": label, "sha256": digest, "convention": "offsets"},
             "split": {"holdout": 0.0, "seed": 0, "max_samples": None, "train_samples": len(train)},

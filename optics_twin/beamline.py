@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from optics_twin.apertures import CircularAperture, RectangularAperture
-from optics_twin.ellipse import SpotStats, spot_stats
+from optics_twin.ellipse import SpotStats, centred_on, spot_stats
 from optics_twin.pose import (
     POSE_FIELDS,
     grazing_frame,
@@ -527,9 +527,7 @@ class Beamline:
         camera ``sensor`` reports it: ``(width, height)`` mm within the file's detector, or None for it."""
         stats = spot_stats(result.u, result.v, self.arrived_on(result, sensor), self.min_arrived(result.u.shape[-1]))
         if result.chief is not None:
-            centre = torch.stack(result.chief, -1)
-            centre = torch.where(stats.valid[:, None], centre, torch.zeros_like(stats.state[:, :2]))
-            stats.state = torch.cat([centre, stats.state[:, 2:]], -1)
+            stats.state = centred_on(stats.state, stats.valid, *result.chief)
         stats.state = self.reported(stats.state, stats.valid, dofs)
         return stats
 

@@ -25,7 +25,7 @@ from typing import Any
 import torch
 
 from optics_twin.beamline import Beamline
-from optics_twin.ellipse import spot_stats
+from optics_twin.ellipse import centred_on, spot_stats
 from optics_twin.errors import BeamlineError
 from optics_twin.tracer import trace
 
@@ -91,9 +91,7 @@ class CompiledStates:
         if self._chief is None:
             return stats.state, stats.valid
         chief = trace(self.beamline.mirrors, self.beamline.detector, *self._chief, poses[:, :-1], poses[:, -1])
-        centre = torch.stack([chief.u[:, 0], chief.v[:, 0]], -1)  # the readout's centre: the chief ray's landing
-        centre = torch.where(stats.valid[:, None], centre, torch.zeros_like(centre))
-        return torch.cat([centre, stats.state[:, 2:]], -1), stats.valid
+        return centred_on(stats.state, stats.valid, chief.u[:, 0], chief.v[:, 0]), stats.valid
 
     def __call__(self, dofs):
         """Spot states for DOF vectors ``dofs`` (n, D) or (D,) (mm, degrees): ``(states (n, 4) mm, valid (n,))``.

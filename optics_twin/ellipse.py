@@ -64,6 +64,14 @@ def spot_stats(u: torch.Tensor, v: torch.Tensor, arrived: torch.Tensor, min_rays
     )
 
 
+def centred_on(state: torch.Tensor, valid: torch.Tensor, u: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
+    """Spot states ``state`` (B, 4) mm with cx, cy replaced by ``(u, v)`` (B,) mm (a chief ray's landing),
+    zero where the beam is lost (``valid`` (B,) False), as every lost state is."""
+    centre = torch.stack([u, v], -1)
+    centre = torch.where(valid[:, None], centre, torch.zeros_like(centre))
+    return torch.cat([centre, state[:, 2:]], -1)
+
+
 def _safe_sqrt(x: torch.Tensor) -> torch.Tensor:
     """sqrt that is 0 with a zero (not infinite or NaN) gradient at and below zero."""
     positive = x > 0

@@ -27,8 +27,13 @@ def split_indices(n: int, calibration_samples: int, seed: int = SPLIT_SEED) -> t
     return np.sort(order[:calibration_samples]), np.sort(order[calibration_samples:])
 
 
+def part_sha256(file_sha256: str, rows: np.ndarray) -> str:
+    """The hash that names one part of a data file: its file's sha256 (hex) and the rows taken (int64)."""
+    return hashlib.sha256(file_sha256.encode() + np.asarray(rows, np.int64).tobytes()).hexdigest()
+
+
 def subset(data: Dataset, rows: np.ndarray, label: str) -> Dataset:
-    digest = hashlib.sha256(data.sha256.encode() + rows.tobytes()).hexdigest()
+    digest = part_sha256(data.sha256, rows)
     return Dataset(
         f"{data.path} [{label}]", digest, data.convention, data.dofs[rows], data.states[rows], data.valid[rows]
     )
