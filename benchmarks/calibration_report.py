@@ -40,6 +40,8 @@ import numpy as np
 import torch
 
 import optics_twin
+from benchmarks.levers_layout import DOFS as LEVERS_DOFS
+from benchmarks.levers_layout import build, fit_layout
 from benchmarks.polynomial_fits import linear_fit, quadratic_huber_fit, quadratic_ridge_fit
 from optics_twin import cli
 from optics_twin.beamline import Beamline
@@ -75,8 +77,6 @@ def mlp_fit(beamline, dofs, states, valid, seed):
 
 def levers_twin(dofs: np.ndarray, states: np.ndarray) -> Beamline:
     """system1 laid out from the levers of these samples and fitted to them (``benchmarks.levers_layout``)."""
-    from benchmarks.levers_layout import build, fit_layout
-
     states = np.where(np.isfinite(states), states, 0.0)  # lost samples: not whole spots, never fitted
     return build(fit_layout(dofs, states, LEVERS_SIZE_SAMPLES))
 
@@ -136,6 +136,8 @@ def main(argv=None) -> int:
             if calibrated
             else split(len(data.dofs), args.holdout, args.seed, rows=args.rows)
         )
+        if args.levers and beamline.dof_names != LEVERS_DOFS:
+            raise UsageError(f"--levers: lays out system1 only; {args.beamline}'s DOFs are not system1's {LEVERS_DOFS}")
     except OpticsTwinError as error:
         return error_exit(error)
     sizes = [len(train)] if calibrated else [len(train) if s == "all" else min(int(s), len(train)) for s in args.sizes]

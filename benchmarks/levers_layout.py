@@ -35,6 +35,7 @@ from scipy.optimize import least_squares
 
 from optics_twin.beamline import Beamline
 from optics_twin.calibrate.data import split
+from optics_twin.errors import UsageError, error_exit
 from optics_twin.pose import rotation_matrix, tilts_from_rotation
 from optics_twin.schema import parse_beamline
 from rl.transfer.protocol import SPLIT_SEED, part_sha256, split_indices
@@ -185,10 +186,15 @@ def main(argv=None) -> int:
         "--transfer-part", type=int, metavar="N", help="fit on rl.transfer's N-sample calibration part instead"
     )
     args = parser.parse_args(argv)
-    if args.transfer_part and args.samples:
+    if args.transfer_part is not None and args.samples:
         parser.error("--samples and --transfer-part choose the fitted rows two ways: give one")
     data = np.load(args.data)
     params, state = data["params"], data["state"]
+    if params.ndim != 2 or params.shape[1] != len(DOFS):
+        shape = f"(n, {len(DOFS)})"
+        return error_exit(UsageError(f"{args.data}: params must be {shape}, system1's DOFs; got {params.shape}"))
+    if args.transfer_part is not None and not 0 < args.transfer_part < len(params):
+        return error_exit(UsageError(f"--transfer-part {args.transfer_part}: must be between 1 and {len(params) - 1}"))
     if args.transfer_part:  # the protocol's machine part is scored, never fitted
         train, held = split_indices(len(params), args.transfer_part, SPLIT_SEED)
     else:

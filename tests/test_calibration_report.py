@@ -63,3 +63,11 @@ def test_the_levers_twin_from_25_samples_predicts_better_than_every_fit(referenc
     others = ("linear", "quadratic, ridge", "quadratic, Huber", "MLP (paper)", "calibrated twin")
     assert wmae["levers twin"] < 0.5 * min(wmae[k] for k in others)
     assert wmae["levers twin + size slopes"] < 0.012
+
+
+def test_levers_on_another_beamline_is_a_clear_error(reference_dir, tmp_path, capsys):
+    from tests.conftest import REPO
+
+    argv = [str(REPO / "beamlines" / "system2.yaml"), str(reference_dir / "system2_zemax.npz")]
+    assert main([*argv, "--out", str(tmp_path / "r"), "--sizes", "25", "--levers"]) == 2
+    assert "--levers: lays out system1 only" in capsys.readouterr().err

@@ -28,3 +28,13 @@ def test_a_layout_traced_has_the_levers_it_was_built_from():
     found = levers(dofs, state)
     for name in ("R1", "R2", "L", "D1"):
         assert found[name] == pytest.approx(g[name], rel=1e-3)
+
+
+def test_bad_input_is_a_clear_error(reference_dir, tmp_path, capsys):
+    from benchmarks.levers_layout import main
+
+    out = str(tmp_path / "x.yaml")
+    assert main([str(reference_dir / "system1_zemax.npz"), "--out", out, "--transfer-part", "0"]) == 2
+    assert "--transfer-part 0: must be between 1 and" in capsys.readouterr().err
+    assert main([str(reference_dir / "system2_zemax.npz"), "--out", out]) == 2
+    assert "system1's DOFs" in capsys.readouterr().err
